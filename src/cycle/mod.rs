@@ -20,7 +20,7 @@ pub use load::{LoadDiagram, LoadError};
 
 use crate::film::{
     solve_force_balance_with_inertia, EquilibriumSettings, FilmError, FilmSolution, FilmSolver,
-    JournalInertia, JournalState, LoadTarget, SensitivityMode,
+    JournalInertia, JournalState, LoadTarget, SensitivityMode, StepSettings,
 };
 use std::time::Instant;
 
@@ -110,6 +110,9 @@ pub struct CycleSummary {
     pub newton_iterations: usize,
     /// Numeric factorizations over the last cycle.
     pub factorizations: usize,
+    /// Steps of the last cycle where the bordered step failed and the nested position Newton
+    /// took over.
+    pub fallback_steps: usize,
     /// Wall time of the whole run, s.
     pub wall_s: f64,
 }
@@ -231,6 +234,7 @@ pub fn run_cycles(
         let mut steps = Vec::with_capacity(n_steps);
         let mut newton = 0;
         let mut facts = 0;
+        let mut fallbacks = 0;
         for i in 1..=n_steps {
             let crank = i as f64 * settings.step_deg;
             let w = diagram.at(crank);
@@ -245,32 +249,52 @@ pub fn run_cycles(
                 x_nm1: [prev.ex_m, prev.ey_m],
             };
             let load = LoadTarget { force_n: w };
-            let eq =
-                solve_force_balance_with_inertia(solver, load, guess, eq_settings, scale, inertia)
-                    .or_else(|_| {
-                        // Retry from the last position if the extrapolation was a poor guess.
-                        solver.reset();
-                        solve_force_balance_with_inertia(
+            let step_settings = StepSettings {
+                force_tolerance: settings.force_tolerance,
+                ..Default::default()
+            };
+            // The bordered step first; the nested position Newton (robust, slower) when it
+            // fails, from the extrapolated and then from the last position.
+            let (next, sol, its, fac) =
+                match solver.solve_step(w, guess, Some(inertia), scale, step_settings) {
+                    Ok(o) => (o.state, o.solution, o.iterations, o.factorizations),
+                    Err(_) => {
+                        let eq = solve_force_balance_with_inertia(
                             solver,
                             load,
-                            state,
+                            guess,
                             eq_settings,
                             scale,
                             inertia,
                         )
-                    })
-                    .map_err(film_err(crank % 720.0, cycle))?;
+                        .or_else(|_| {
+                            solver.reset();
+                            solve_force_balance_with_inertia(
+                                solver,
+                                load,
+                                state,
+                                eq_settings,
+                                scale,
+                                inertia,
+                            )
+                        })
+                        .map_err(film_err(crank % 720.0, cycle))?;
+                        fallbacks += 1;
+                        (eq.state, eq.solution, eq.iterations, eq.factorizations)
+                    }
+                };
             solver.accept_step();
-            newton += eq.iterations;
-            facts += eq.factorizations;
+            newton += its;
+            facts += fac;
             prev = state;
-            state = eq.state;
-            steps.push(record(crank, w, &state, &eq.solution));
+            state = next;
+            steps.push(record(crank, w, &state, &sol));
         }
         let residual = (state.ex_m - cycle_start.ex_m).hypot(state.ey_m - cycle_start.ey_m) / c;
         cycle_start = state;
         result.steps = steps;
         result.summary = summarize(&result.steps, dt, cycle, residual, newton, facts);
+        result.summary.fallback_steps = fallbacks;
         progress(cycle as f64 / settings.max_cycles as f64);
         if cycle >= 2 && residual <= settings.periodicity_tolerance {
             result.periodic = true;

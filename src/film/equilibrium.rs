@@ -178,7 +178,8 @@ pub struct JournalInertia {
 }
 
 impl JournalInertia {
-    fn force(&self, x: [f64; 2]) -> [f64; 2] {
+    /// Inertia force m·ẍ of the step at position `x`, N (second-order difference).
+    pub(crate) fn force(&self, x: [f64; 2]) -> [f64; 2] {
         let k = self.mass_kg / (self.dt_s * self.dt_s);
         [
             k * (x[0] - 2.0 * self.x_n[0] + self.x_nm1[0]),

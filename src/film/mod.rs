@@ -90,7 +90,7 @@ pub use equilibrium::{
 pub use geometry::{BearingGeometry, FilmProblem, Grid, JournalState, Supply, SupplyFeature};
 pub use pattern::FilmPattern;
 pub use solution::{FilmSolution, Sensitivities};
-pub use solver::{FilmSettings, FilmSolver, SensitivityMode};
+pub use solver::{FilmSettings, FilmSolver, SensitivityMode, StepOutcome, StepSettings};
 
 pub use crate::oil::FilmViscosity;
 

@@ -13,6 +13,9 @@ use faer::{Conj, MatMut, Par, Spec};
 use std::f64::consts::PI;
 use std::sync::Arc;
 
+mod step;
+pub use step::{StepOutcome, StepSettings};
+
 /// Settings of the film solver, with defaults.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FilmSettings {
@@ -195,6 +198,8 @@ enum SolveAccuracy {
     /// A stale LU applied once is good enough (approximate sensitivities).
     Stale,
 }
+/// Right-hand-side columns a workspace holds: a residual and the four journal state derivatives.
+const RHS_COLS: usize = 5;
 /// Cells that may have changed branch since the LU was computed for it to be reused.
 const MAX_FLIPS_FOR_REUSE: usize = 24;
 
@@ -260,13 +265,15 @@ impl FilmSolver {
                 par,
                 Spec::<PartialPivLuParams, f64>::default(),
             ),
-            pattern.lu_symbolic.solve_in_place_scratch::<f64>(4, par),
+            pattern
+                .lu_symbolic
+                .solve_in_place_scratch::<f64>(RHS_COLS, par),
         ]);
         let nnz = pattern.nnz();
         let kreq = {
             let zeros = vec![0.0; nnz];
             let a = SparseColMatRef::new(pattern.symbolic.as_ref(), &zeros);
-            krylov::scratch(&pattern.lu_symbolic, a, 4)
+            krylov::scratch(&pattern.lu_symbolic, a, RHS_COLS)
         };
         let coefficients = CoefficientTable::new(
             surface.clone(),
@@ -308,8 +315,8 @@ impl FilmSolver {
             u: vec![0.0; n],
             res: vec![0.0; n],
             values: vec![0.0; nnz],
-            rhs: vec![0.0; 4 * n],
-            x: vec![0.0; 4 * n],
+            rhs: vec![0.0; RHS_COLS * n],
+            x: vec![0.0; RHS_COLS * n],
             lu: NumericLu::new(),
             mem: MemBuffer::new(req),
             kmem: MemBuffer::new(kreq),
@@ -1164,81 +1171,14 @@ impl FilmSolver {
         let g = self.problem.geometry;
         let (nz, nc) = (self.problem.grid.n_axial, self.problem.grid.n_circ);
         let n = nz * nc;
-        let pp = |x: f64| x.max(0.0);
-        let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
-        self.rhs.iter_mut().for_each(|x| *x = 0.0);
-        {
-            let u = &self.u;
-            let rhs = &mut self.rhs;
-            // dh/ds at a point (cos, sin, z) for s = ex, ey, γx, γy.
-            let dh = |cs: f64, sn: f64, z: f64| [-cs, -sn, -z * cs, -z * sn];
-            for j in 0..nc {
-                let jp = (j + 1) % nc;
-                for k in 0..nz {
-                    let c = j * nz + k;
-                    let d = jp * nz + k;
-                    let dflux_dh = self.dt_th[c] * (pp(u[c]) - pp(u[d])) + self.da_th[c] * th(u[c]);
-                    let gh = dh(self.cos_f[j], self.sin_f[j], self.z_c[k]);
-                    for (s, ghs) in gh.iter().enumerate() {
-                        let v = dflux_dh * ghs;
-                        rhs[s * n + c] -= v;
-                        rhs[s * n + d] += v;
-                    }
-                }
-                let base = j * (nz + 1);
-                for kf in 0..=nz {
-                    let gh = dh(self.cos_c[j], self.sin_c[j], self.z_f[kf]);
-                    let (lo, hi, dflux) = if kf == 0 {
-                        (j * nz, NONE, self.dt_z[base] * pp(u[j * nz]))
-                    } else if kf == nz {
-                        let c = j * nz + nz - 1;
-                        (c, NONE, self.dt_z[base + nz] * pp(u[c]))
-                    } else {
-                        let lo = j * nz + kf - 1;
-                        (
-                            lo,
-                            lo + 1,
-                            self.dt_z[base + kf] * (pp(u[lo]) - pp(u[lo + 1])),
-                        )
-                    };
-                    for (s, ghs) in gh.iter().enumerate() {
-                        let v = dflux * ghs;
-                        rhs[s * n + lo] -= v;
-                        if hi != NONE {
-                            rhs[s * n + hi] += v;
-                        }
-                    }
-                }
-            }
-            // Storage term: β·θ·h_T(h_c) depends on the position through the cell gap.
-            if let Some(tr) = &self.transient {
-                let beta = 2.0 * self.d_theta * self.d_zeta / (self.omega_ref * tr.dt_s);
-                for j in 0..nc {
-                    for k in 0..nz {
-                        let c = j * nz + k;
-                        let gh = dh(self.cos_c[j], self.sin_c[j], self.z_c[k]);
-                        let dm = beta * tr.a0() * th(u[c]) * self.dht_cell[c];
-                        for (s, ghs) in gh.iter().enumerate() {
-                            rhs[s * n + c] -= dm * ghs;
-                        }
-                    }
-                }
-            }
-            for s in 0..4 {
-                for c in 0..n {
-                    if self.is_supply[c] {
-                        rhs[s * n + c] = 0.0;
-                    }
-                }
-            }
-        }
-        // 1e-9 relative: the derivatives feed Newton iterations on positions, which need them
-        // to a few digits only, but they are also compared with finite differences.
         let ncols = if self.settings.tilt_sensitivities {
             4
         } else {
             2
         };
+        self.state_derivative_rhs(0, ncols);
+        // 1e-9 relative: the derivatives feed Newton iterations on positions, which need them
+        // to a few digits only, but they are also compared with finite differences.
         let how = match self.settings.sensitivities {
             SensitivityMode::Approximate => SolveAccuracy::Stale,
             _ => SolveAccuracy::Relative(1e-9),
@@ -1277,10 +1217,93 @@ impl FilmSolver {
         Ok(Sensitivities { jacobian: jac })
     }
 
+    /// Writes −∂R/∂s (the flux residual's derivative at fixed u) for the first `ncols` journal
+    /// state components s = (ex, ey, γx, γy) into right-hand-side columns `first..first+ncols`.
+    fn state_derivative_rhs(&mut self, first: usize, ncols: usize) {
+        let (nz, nc) = (self.problem.grid.n_axial, self.problem.grid.n_circ);
+        let n = nz * nc;
+        let pp = |x: f64| x.max(0.0);
+        let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
+        self.rhs[first * n..(first + ncols) * n]
+            .iter_mut()
+            .for_each(|x| *x = 0.0);
+        {
+            let u = &self.u;
+            let rhs = &mut self.rhs;
+            // dh/ds at a point (cos, sin, z) for s = ex, ey, γx, γy.
+            let dh = |cs: f64, sn: f64, z: f64| [-cs, -sn, -z * cs, -z * sn];
+            for j in 0..nc {
+                let jp = (j + 1) % nc;
+                for k in 0..nz {
+                    let c = j * nz + k;
+                    let d = jp * nz + k;
+                    let dflux_dh = self.dt_th[c] * (pp(u[c]) - pp(u[d])) + self.da_th[c] * th(u[c]);
+                    let gh = dh(self.cos_f[j], self.sin_f[j], self.z_c[k]);
+                    for (s, ghs) in gh.iter().enumerate().take(ncols) {
+                        let v = dflux_dh * ghs;
+                        rhs[(first + s) * n + c] -= v;
+                        rhs[(first + s) * n + d] += v;
+                    }
+                }
+                let base = j * (nz + 1);
+                for kf in 0..=nz {
+                    let gh = dh(self.cos_c[j], self.sin_c[j], self.z_f[kf]);
+                    let (lo, hi, dflux) = if kf == 0 {
+                        (j * nz, NONE, self.dt_z[base] * pp(u[j * nz]))
+                    } else if kf == nz {
+                        let c = j * nz + nz - 1;
+                        (c, NONE, self.dt_z[base + nz] * pp(u[c]))
+                    } else {
+                        let lo = j * nz + kf - 1;
+                        (
+                            lo,
+                            lo + 1,
+                            self.dt_z[base + kf] * (pp(u[lo]) - pp(u[lo + 1])),
+                        )
+                    };
+                    for (s, ghs) in gh.iter().enumerate().take(ncols) {
+                        let v = dflux * ghs;
+                        rhs[(first + s) * n + lo] -= v;
+                        if hi != NONE {
+                            rhs[(first + s) * n + hi] += v;
+                        }
+                    }
+                }
+            }
+            // Storage term: β·θ·h_T(h_c) depends on the position through the cell gap.
+            if let Some(tr) = &self.transient {
+                let beta = 2.0 * self.d_theta * self.d_zeta / (self.omega_ref * tr.dt_s);
+                for j in 0..nc {
+                    for k in 0..nz {
+                        let c = j * nz + k;
+                        let gh = dh(self.cos_c[j], self.sin_c[j], self.z_c[k]);
+                        let dm = beta * tr.a0() * th(u[c]) * self.dht_cell[c];
+                        for (s, ghs) in gh.iter().enumerate().take(ncols) {
+                            rhs[(first + s) * n + c] -= dm * ghs;
+                        }
+                    }
+                }
+            }
+            for s in 0..ncols {
+                for c in 0..n {
+                    if self.is_supply[c] {
+                        rhs[(first + s) * n + c] = 0.0;
+                    }
+                }
+            }
+        }
+    }
+
     /// Reference pressure of the dimensionless scaling, Pa (6 η₀ ω_ref (R/c)²).
     pub fn reference_pressure_pa(&self) -> f64 {
         self.p_ref
     }
+}
+
+/// Whether `LUBEOPT_TRACE` asks for traces (read once).
+pub(crate) fn tracing() -> bool {
+    static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *ON.get_or_init(|| std::env::var_os("LUBEOPT_TRACE").is_some())
 }
 
 /// Timing trace of the solver's phases, printed to stderr when `LUBEOPT_TRACE` is set.

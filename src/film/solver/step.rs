@@ -1,0 +1,302 @@
+//! Bordered Newton for one implicit time step: the film's unknowns and the journal position
+//! in one iteration.
+//!
+//! Why: the nested scheme (a position Newton whose every trial position gets a film solved to
+//! round-off) spends most of its factorizations on films at positions that are thrown away.
+//! Here each iteration linearises the film residual R(u, s) = 0 and the force balance
+//! G(u, s) = F(u, s) + m·ẍ(s) − W = 0 together:
+//!
+//! ```text
+//! [ J    R_s ] [Δu]     [R]        Δu = a + B·Δs,  J·a = −R,  J·B = −R_s
+//! [ F_u  K_s ] [Δs] = − [G]   ⇒   (K_s + F_u·B)·Δs = −G − F_u·a
+//! ```
+//!
+//! so one linear solve with J (three right-hand sides) serves both. `a` is solved to the
+//! inexact-Newton tolerance; `B` (the film's position sensitivities) only needs to be good
+//! enough for the position update and comes from the latest LU applied once.
+
+use super::{FilmSolver, SolveAccuracy, Trace};
+use crate::film::{FilmError, FilmSolution, JournalInertia, JournalState, Sensitivities};
+
+/// Settings of a bordered time step, with defaults.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepSettings {
+    /// Force-balance tolerance relative to the caller's force scale.
+    pub force_tolerance: f64,
+    /// Film residual tolerance (relative, as [`super::FilmSettings::tolerance`]).
+    pub film_tolerance: f64,
+    /// Iteration limit; beyond it the step reports [`FilmError::NotConverged`].
+    pub max_iterations: usize,
+}
+
+impl Default for StepSettings {
+    fn default() -> Self {
+        Self {
+            force_tolerance: 1e-6,
+            film_tolerance: 1e-8,
+            max_iterations: 25,
+        }
+    }
+}
+
+/// Result of one bordered time step.
+#[derive(Clone, Debug)]
+pub struct StepOutcome {
+    /// Journal state that balances the load (tilts as given).
+    pub state: JournalState,
+    /// The film at that state.
+    pub solution: FilmSolution,
+    /// Bordered Newton iterations.
+    pub iterations: usize,
+    /// Numeric factorizations spent.
+    pub factorizations: usize,
+    /// Force residual relative to the force scale.
+    pub residual: f64,
+}
+
+impl FilmSolver {
+    /// Solves one time step of a transient (see [`FilmSolver::begin_transient`]): finds the
+    /// journal position (tilts held at `guess`'s) at which film plus asperity force plus the
+    /// journal's inertia balance `load_n`, by the bordered Newton iteration of this module,
+    /// starting from `guess`. `force_scale` (N) makes the force tolerance relative. The film
+    /// stays in the frame of the bearing (a feed fixed in the bearing is required, as for every
+    /// transient). On failure the workspace is back at the last accepted step, so the caller
+    /// may retry by another method.
+    pub fn solve_step(
+        &mut self,
+        load_n: [f64; 2],
+        guess: JournalState,
+        inertia: Option<JournalInertia>,
+        force_scale: f64,
+        settings: StepSettings,
+    ) -> Result<StepOutcome, FilmError> {
+        if self.transient.is_none() || self.problem.feed_follows_journal() {
+            return Err(FilmError::InvalidInput {
+                field: "transient",
+                value: 0.0,
+                allowed: "a transient started with begin_transient on a fixed feed".into(),
+            });
+        }
+        let result = self.bordered_iterations(load_n, guess, inertia, force_scale, settings);
+        if result.is_err() {
+            if let Some(tr) = &self.transient {
+                self.u.copy_from_slice(&tr.u_accepted);
+            }
+            self.tangent_state = None;
+        }
+        result
+    }
+
+    fn bordered_iterations(
+        &mut self,
+        w: [f64; 2],
+        guess: JournalState,
+        inertia: Option<JournalInertia>,
+        force_scale: f64,
+        settings: StepSettings,
+    ) -> Result<StepOutcome, FilmError> {
+        let n = self.u.len();
+        let c = self.problem.geometry.clearance_m;
+        let sigma = self.surface.sigma_m();
+        // As in the position Newton: rough films may run up to 2σ into the asperities, smooth
+        // ones stay inside ε = 0.99.
+        let e_max = if sigma > 0.0 {
+            c + 2.0 * sigma
+        } else {
+            0.99 * c
+        };
+        let k_m = inertia.map_or(0.0, |m| m.mass_kg / (m.dt_s * m.dt_s));
+        let mut s = guess;
+        let e0 = s.ex_m.hypot(s.ey_m);
+        if e0 > e_max {
+            s.ex_m *= 0.98 * e_max / e0;
+            s.ey_m *= 0.98 * e_max / e0;
+        }
+        self.update_geometry(&s)?;
+        self.predict(&s);
+        for cell in 0..n {
+            if self.is_supply[cell] {
+                self.u[cell] = self.supply[cell];
+            }
+        }
+        self.factorizations = 0;
+        self.krylov_iterations = 0;
+        let mut du = vec![0.0; 3 * n];
+        let mut k_film = [[0.0; 2]; 2];
+        let mut it = 0;
+        loop {
+            let (rmax, scale) = self.residual();
+            let rel = rmax / scale;
+            let f = self.total_force(&s);
+            let fi = inertia.map_or([0.0, 0.0], |m| m.force([s.ex_m, s.ey_m]));
+            let g = [f[0] + fi[0] - w[0], f[1] + fi[1] - w[1]];
+            let gerr = g[0].hypot(g[1]) / force_scale;
+            if super::tracing() {
+                eprintln!(
+                    "step it {it} film {rel:.2e} force {gerr:.2e} fact {} kry {}",
+                    self.factorizations, self.krylov_iterations
+                );
+            }
+            if rel <= settings.film_tolerance && gerr <= settings.force_tolerance && it > 0 {
+                return self.finish_step(s, it, [rel, gerr], k_film, &du);
+            }
+            if it >= settings.max_iterations || !rel.is_finite() || !gerr.is_finite() {
+                return Err(FilmError::NotConverged {
+                    iterations: it,
+                    residual: rel.max(gerr),
+                });
+            }
+            it += 1;
+            self.fill_jacobian();
+            // a = −J⁻¹R to the inexact-Newton tolerance.
+            for cell in 0..n {
+                self.rhs[cell] = -self.res[cell];
+            }
+            let lin_tol = (0.1 * settings.film_tolerance / rel.max(1e-300)).clamp(1e-10, 1e-2);
+            self.linear_solve(1, SolveAccuracy::Relative(lin_tol))?;
+            du[..n].copy_from_slice(&self.rhs[..n]);
+            // B = −J⁻¹R_s from the current LU (exact if just factored, else a chord step).
+            self.state_derivative_rhs(0, 2);
+            self.linear_solve(2, SolveAccuracy::Stale)?;
+            du[n..].copy_from_slice(&self.rhs[..2 * n]);
+            // Condensed force balance.
+            let (f_a, k) = self.force_linearization(&s, &du);
+            k_film = k;
+            let rhs = [w[0] - fi[0] - f[0] - f_a[0], w[1] - fi[1] - f[1] - f_a[1]];
+            let (a11, a12, a21, a22) = (k[0][0] + k_m, k[0][1], k[1][0], k[1][1] + k_m);
+            let det = a11 * a22 - a12 * a21;
+            if !(det.abs() > 0.0 && det.is_finite()) {
+                return Err(FilmError::NotConverged {
+                    iterations: it,
+                    residual: gerr,
+                });
+            }
+            let mut dx = (a22 * rhs[0] - a12 * rhs[1]) / det;
+            let mut dy = (-a21 * rhs[0] + a11 * rhs[1]) / det;
+            // Steps no longer than a quarter clearance, and at most halfway to the wall.
+            let step = dx.hypot(dy);
+            if step > 0.25 * c {
+                dx *= 0.25 * c / step;
+                dy *= 0.25 * c / step;
+            }
+            let (nx, ny) = (s.ex_m + dx, s.ey_m + dy);
+            let e_new = nx.hypot(ny);
+            let scale_s = if e_new >= e_max {
+                let e_old = s.ex_m.hypot(s.ey_m);
+                ((e_old + 0.5 * (e_max - e_old)) / e_new).min(1.0)
+            } else {
+                1.0
+            };
+            let (tx, ty) = (nx * scale_s, ny * scale_s);
+            let (dx, dy) = (tx - s.ex_m, ty - s.ey_m);
+            for cell in 0..n {
+                self.u[cell] += du[cell] + du[n + cell] * dx + du[2 * n + cell] * dy;
+            }
+            s.ex_m = tx;
+            s.ey_m = ty;
+            self.update_geometry(&s)?;
+        }
+    }
+
+    /// Film plus asperity force on the journal at the current u and geometry, N.
+    fn total_force(&self, _s: &JournalState) -> [f64; 2] {
+        let g = self.problem.geometry;
+        let (nz, nc) = (self.problem.grid.n_axial, self.problem.grid.n_circ);
+        let da = g.radius_m * self.d_theta * g.length_m / nz as f64;
+        let sigma = self.surface.sigma_m();
+        let mut f = [0.0; 2];
+        for j in 0..nc {
+            let (cc, sc) = (self.cos_c[j], self.sin_c[j]);
+            for k in 0..nz {
+                let cell = j * nz + k;
+                let mut p = self.pressure_of(cell);
+                if sigma > 0.0 {
+                    p += self
+                        .problem
+                        .contact
+                        .pressure_and_derivative(self.h_cell[cell], sigma)
+                        .0;
+                }
+                f[0] += p * cc * da;
+                f[1] += p * sc * da;
+            }
+        }
+        f
+    }
+
+    /// The force change F_u·a of the film update `a` (column 0 of `du`) and the condensed
+    /// stiffness K_s + F_u·B (columns 1, 2), from the current branch of every cell.
+    fn force_linearization(&self, _s: &JournalState, du: &[f64]) -> ([f64; 2], [[f64; 2]; 2]) {
+        let g = self.problem.geometry;
+        let (nz, nc) = (self.problem.grid.n_axial, self.problem.grid.n_circ);
+        let n = nz * nc;
+        let da = g.radius_m * self.d_theta * g.length_m / nz as f64;
+        let alpha = self.problem.viscosity.alpha_per_pa;
+        let sigma = self.surface.sigma_m();
+        let mut fa = [0.0; 2];
+        let mut k = [[0.0; 2]; 2];
+        for j in 0..nc {
+            let (cc, sc) = (self.cos_c[j], self.sin_c[j]);
+            for kk in 0..nz {
+                let cell = j * nz + kk;
+                let dp_du = if self.u[cell] > 0.0 && !self.is_supply[cell] {
+                    self.p_ref / (1.0 - alpha * self.u[cell] * self.p_ref)
+                } else {
+                    0.0
+                };
+                let dpa_dh = if sigma > 0.0 {
+                    self.problem
+                        .contact
+                        .pressure_and_derivative(self.h_cell[cell], sigma)
+                        .1
+                } else {
+                    0.0
+                };
+                let dir = [cc * da, sc * da];
+                let dh = [-cc, -sc];
+                let da_p = dp_du * du[cell];
+                for a in 0..2 {
+                    fa[a] += da_p * dir[a];
+                    for (b, dhb) in dh.iter().enumerate() {
+                        let dp = dp_du * du[(1 + b) * n + cell] + dpa_dh * dhb;
+                        k[a][b] += dp * dir[a];
+                    }
+                }
+            }
+        }
+        (fa, k)
+    }
+
+    /// Outputs of the converged step; keeps B as the tangent of the next step's predictor.
+    fn finish_step(
+        &mut self,
+        s: JournalState,
+        iterations: usize,
+        [film_residual, residual]: [f64; 2],
+        k_film: [[f64; 2]; 2],
+        du: &[f64],
+    ) -> Result<StepOutcome, FilmError> {
+        let _t = Trace::new("step_outputs", self.u.len());
+        let n = self.u.len();
+        self.has_warm_start = true;
+        let mut solution = self.outputs(&s, iterations, film_residual)?;
+        self.record_mass(&mut solution);
+        self.tangent[..2 * n].copy_from_slice(&du[n..3 * n]);
+        self.tangent_cols = 2;
+        self.tangent_state = Some(s);
+        let mut jac = [[0.0; 4]; 4];
+        for a in 0..2 {
+            jac[a][..2].copy_from_slice(&k_film[a]);
+        }
+        solution.sensitivities = Some(Sensitivities { jacobian: jac });
+        solution.factorizations = self.factorizations;
+        solution.krylov_iterations = self.krylov_iterations;
+        Ok(StepOutcome {
+            state: s,
+            solution,
+            iterations,
+            factorizations: self.factorizations,
+            residual,
+        })
+    }
+}
