@@ -5,13 +5,21 @@
 //! - [`surface`]: rough-surface models (Patir–Cheng flow and shear factors, Greenwood–Tripp contact).
 //! - [`film`]: one bearing's oil film — grid, film thickness, mass-conserving average Reynolds
 //!   solver, forces, friction, flows, sensitivities, and steady equilibrium under a load.
+//! - [`cycle`]: one bearing through engine cycles of a load diagram until periodic.
+//! - [`engine`]: engine geometry, slider-crank forces, cylinder pressure, determinate loads.
+//! - [`crankshaft`]: the flexible crankshaft as a Timoshenko beam, Craig–Bampton reduction.
+//! - [`study`]: study files, runs of operating conditions, result writers.
+//! - [`endurance`]: endurance-cycle weighting over operating conditions.
 //!
 //! Everything inside the library is SI; engineering units appear only at the I/O boundary.
 #![warn(missing_docs)]
 
+pub mod crankshaft;
 pub mod cycle;
+pub mod endurance;
 pub mod engine;
 pub mod film;
 pub mod oil;
 pub mod output;
+pub mod study;
 pub mod surface;

@@ -35,6 +35,39 @@ enum Command {
     /// Main-bearing load diagrams of the representative six-cylinder engine, statically
     /// determinate split (each throw's force halved between its neighbouring bearings).
     Loads(LoadsArgs),
+    /// Simulates a study (TOML): one operating condition (--condition) or all conditions ×
+    /// oil cases, every main bearing to a periodic cycle, and writes tables and plots.
+    Run(RunArgs),
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    /// Study file (TOML); without it the embedded default engine study.
+    study: Option<std::path::PathBuf>,
+    /// Operating condition to run (by name); all conditions when absent.
+    #[arg(long)]
+    condition: Option<String>,
+    /// Oil case to run (by name); all cases of the study when absent.
+    #[arg(long)]
+    case: Option<String>,
+    /// Output folder (default results/<study>/ or results/<study>/<condition>/).
+    #[arg(long)]
+    out: Option<std::path::PathBuf>,
+    /// Override the study's grid, AXIALxCIRCUMFERENTIAL.
+    #[arg(long)]
+    grid: Option<String>,
+    /// Override the study's crank-angle step, degrees.
+    #[arg(long)]
+    step_deg: Option<f64>,
+    /// Override the most cycles per bearing.
+    #[arg(long)]
+    max_cycles: Option<usize>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Output format of the summary on stdout.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    format: Format,
 }
 
 #[derive(clap::Args)]
@@ -197,6 +230,7 @@ fn main() -> ExitCode {
         Command::Steady(args) => steady(&args),
         Command::Transient(args) => transient(&args),
         Command::Loads(args) => loads(&args),
+        Command::Run(args) => run_study(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -818,4 +852,190 @@ fn check_step_deg(step: f64) -> Result<()> {
             "--step-deg = {step}: allowed (0, 10] dividing 720"
         )))
     }
+}
+
+fn run_study(a: &RunArgs) -> Result<()> {
+    use lubeopt::output::StagedOutput;
+    use lubeopt::study::run::{run_condition, ConditionRun, RunSettings};
+    use lubeopt::study::write::{
+        condition_summary, endurance_of, write_condition, write_study_tables,
+    };
+    use lubeopt::study::{parse_grid, DesignOverrides, Study, DEFAULT_ENGINE_STUDY};
+    let study = match &a.study {
+        Some(p) => Study::load(p).map_err(|e| bad(e.to_string()))?,
+        None => Study::parse(
+            DEFAULT_ENGINE_STUDY,
+            std::path::Path::new("studies/default-engine.toml (embedded)"),
+        )
+        .map_err(|e| bad(e.to_string()))?,
+    };
+    let mut settings = RunSettings::of(&study);
+    if let Some(g) = &a.grid {
+        settings.grid = parse_grid(g).map_err(|m| bad(format!("--grid = {g}: allowed {m}")))?;
+    }
+    if let Some(s) = a.step_deg {
+        check_step_deg(s)?;
+        settings.step_deg = s;
+    }
+    if let Some(m) = a.max_cycles {
+        if !(1..=100).contains(&m) {
+            return Err(bad(format!("--max-cycles = {m}: allowed 1 to 100")));
+        }
+        settings.max_cycles = m;
+    }
+    if let Some(t) = a.threads {
+        if !(1..=256).contains(&t) {
+            return Err(bad(format!("--threads = {t}: allowed 1 to 256")));
+        }
+    }
+    let conditions: Vec<_> = match &a.condition {
+        Some(name) => vec![study
+            .condition(name)
+            .map_err(|e| bad(e.to_string()))?
+            .clone()],
+        None => study.conditions.clone(),
+    };
+    let cases: Vec<_> = match &a.case {
+        Some(name) => vec![study
+            .cases
+            .iter()
+            .find(|c| &c.name == name)
+            .cloned()
+            .ok_or_else(|| {
+                let names: Vec<&str> = study.cases.iter().map(|c| c.name.as_str()).collect();
+                bad(format!("--case = {name}: allowed {}", names.join(", ")))
+            })?],
+        None => study.cases.clone(),
+    };
+    let single = conditions.len() == 1 && cases.len() == 1 && a.condition.is_some();
+    let out = a.out.clone().unwrap_or_else(|| {
+        let base = std::path::Path::new("results").join(&study.name);
+        if single {
+            base.join(&conditions[0].name)
+        } else {
+            base
+        }
+    });
+    let mut stage = StagedOutput::new(&out)?;
+    let jobs: Vec<(usize, usize)> = (0..conditions.len())
+        .flat_map(|i| (0..cases.len()).map(move |j| (i, j)))
+        .collect();
+    let bar = indicatif::ProgressBar::new(1000 * jobs.len() as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} {msg} {bar:40} {percent:>3}% elapsed {elapsed} left ≤ {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    if a.format == Format::Json {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let start = std::time::Instant::now();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads.unwrap_or(0))
+        .build()?;
+    let mut runs: Vec<ConditionRun> = Vec::new();
+    for (k, &(i, j)) in jobs.iter().enumerate() {
+        let (c, case) = (&conditions[i], &cases[j]);
+        bar.set_message(format!("{} {}", c.name, case.name));
+        let base = 1000 * k as u64;
+        let run = pool.install(|| {
+            run_condition(
+                &study,
+                c,
+                case,
+                &DesignOverrides::default(),
+                settings,
+                &|f| bar.set_position(base + (f * 1000.0) as u64),
+            )
+        });
+        let run = run.map_err(|e| anyhow::anyhow!("{e}"))?;
+        runs.push(run);
+    }
+    bar.finish_and_clear();
+    let wall_s = start.elapsed().as_secs_f64();
+    if single {
+        write_condition(&mut stage, &runs[0])?;
+        let dir = stage.commit()?;
+        let mut summary = condition_summary(&runs[0]);
+        summary.wall_s = wall_s;
+        match a.format {
+            Format::Json => println!("{}", serde_json::to_string(&summary)?),
+            Format::Table => {
+                println!(
+                    "{} / {} ({:.0} rpm, film {:.0} °C): results in {}",
+                    summary.condition,
+                    summary.case,
+                    summary.speed_rpm,
+                    summary.film_temperature_c,
+                    dir.display()
+                );
+                println!("  bearing  min h_min µm  max p_max MPa  contact  hydraulic W  asperity W  periodic");
+                for b in &summary.bearings {
+                    println!(
+                        "  MB{}     {:>10.3}  {:>13.1}  {:>7.4}  {:>11.1}  {:>10.3}  {}",
+                        b.bearing,
+                        b.min_h_min_um,
+                        b.max_p_max_mpa,
+                        b.contact_ratio,
+                        b.hydraulic_power_w,
+                        b.asperity_power_w,
+                        b.periodic
+                    );
+                }
+                println!(
+                    "  total hydraulic {:.1} W, asperity {:.3} W; wall time {:.1} s",
+                    summary.hydraulic_power_w, summary.asperity_power_w, wall_s
+                );
+            }
+        }
+        if !summary.periodic {
+            eprintln!("warning: some bearings did not reach periodicity (see bearings.csv)");
+        }
+        return Ok(());
+    }
+    let names: Vec<String> = cases.iter().map(|c| c.name.clone()).collect();
+    write_study_tables(&mut stage, &runs, &names)?;
+    let dir = stage.commit()?;
+    #[derive(serde::Serialize)]
+    struct StudyJson {
+        study: String,
+        wall_s: f64,
+        endurance: Vec<(String, lubeopt::endurance::EnduranceFigures)>,
+    }
+    let endurance: Vec<_> = names
+        .iter()
+        .map(|n| (n.clone(), endurance_of(&runs, n)))
+        .collect();
+    match a.format {
+        Format::Json => println!(
+            "{}",
+            serde_json::to_string(&StudyJson {
+                study: study.name.clone(),
+                wall_s,
+                endurance
+            })?
+        ),
+        Format::Table => {
+            println!(
+                "{}: {} runs in {:.1} s, results in {}",
+                study.name,
+                runs.len(),
+                wall_s,
+                dir.display()
+            );
+            println!("  case        weighted hydraulic W  asperity W  min h_min µm  max p_max MPa");
+            for (n, e) in &endurance {
+                println!(
+                    "  {:<10}  {:>20.1}  {:>10.3}  {:>12.3}  {:>13.1}",
+                    n,
+                    e.hydraulic_power_w,
+                    e.asperity_power_w,
+                    e.min_h_min_m * 1e6,
+                    e.max_p_max_pa * 1e-6
+                );
+            }
+        }
+    }
+    Ok(())
 }

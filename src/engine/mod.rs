@@ -134,6 +134,16 @@ pub enum EngineError {
         /// Allowed range.
         allowed: String,
     },
+    /// A malformed cylinder-pressure file.
+    #[error("{path}, line {line}: {message}")]
+    Trace {
+        /// File.
+        path: String,
+        /// 1-based line (1 = header).
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
 }
 
 /// Slider-crank kinematics at crank angle α from TDC (rad): piston distance from the crank

@@ -92,6 +92,125 @@ impl PressureTrace {
     pub fn peak_pa(&self) -> f64 {
         self.gauge_pa.iter().cloned().fold(f64::MIN, f64::max)
     }
+
+    /// Reads a measured trace: CSV with `crank_angle_deg` (from firing TDC, increasing, within
+    /// a 720° span) and one of `pressure_bar`, `pressure_mpa` or `pressure_pa` (gauge; the unit
+    /// is in the header). Resampled every 0.5° by periodic linear interpolation.
+    pub fn from_csv(path: &std::path::Path) -> Result<Self, EngineError> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| EngineError::Trace {
+            path: name.clone(),
+            line: 0,
+            message: e.to_string(),
+        })?;
+        Self::from_csv_str(&text, &name)
+    }
+
+    /// Parses trace CSV text (`name` is used in messages).
+    pub fn from_csv_str(text: &str, name: &str) -> Result<Self, EngineError> {
+        let bad = |line: usize, message: String| EngineError::Trace {
+            path: name.to_string(),
+            line,
+            message,
+        };
+        let mut rdr = csv::ReaderBuilder::new()
+            .trim(csv::Trim::All)
+            .comment(Some(b'#'))
+            .from_reader(text.as_bytes());
+        let headers = rdr
+            .headers()
+            .map_err(|e| bad(1, format!("cannot read the header: {e}")))?
+            .clone();
+        let col = |n: &str| headers.iter().position(|h| h == n);
+        let ia = col("crank_angle_deg")
+            .ok_or_else(|| bad(1, "missing column `crank_angle_deg`".into()))?;
+        let (ip, unit) = [
+            ("pressure_bar", 1e5),
+            ("pressure_mpa", 1e6),
+            ("pressure_pa", 1.0),
+        ]
+        .iter()
+        .find_map(|(n, u)| col(n).map(|i| (i, *u)))
+        .ok_or_else(|| {
+            bad(
+                1,
+                "missing pressure column: one of pressure_bar, pressure_mpa, pressure_pa".into(),
+            )
+        })?;
+        let mut pts: Vec<(f64, f64)> = Vec::new();
+        for rec in rdr.records() {
+            let rec =
+                rec.map_err(|e| bad(e.position().map_or(0, |p| p.line() as usize), e.to_string()))?;
+            let line = rec.position().map_or(0, |p| p.line() as usize);
+            let num = |i: usize, what: &str| -> Result<f64, EngineError> {
+                let s = rec.get(i).unwrap_or("");
+                match s.parse::<f64>() {
+                    Ok(v) if v.is_finite() => Ok(v),
+                    _ => Err(bad(
+                        line,
+                        format!("`{what}` = {s:?} is not a finite number"),
+                    )),
+                }
+            };
+            let a = num(ia, "crank_angle_deg")?;
+            let p = num(ip, headers.get(ip).unwrap_or("pressure"))? * unit;
+            if let Some(&(last, _)) = pts.last() {
+                if a <= last {
+                    return Err(bad(
+                        line,
+                        format!("crank_angle_deg = {a} does not increase (previous {last})"),
+                    ));
+                }
+            }
+            if let Some(&(first, _)) = pts.first() {
+                if a - first > 720.0 {
+                    return Err(bad(
+                        line,
+                        format!(
+                            "crank_angle_deg = {a}: the trace spans more than 720° from {first}"
+                        ),
+                    ));
+                }
+            }
+            if !(-1e6..=100e6).contains(&p) {
+                return Err(bad(
+                    line,
+                    format!("pressure {p:.3e} Pa: allowed -1 bar to 1000 bar gauge"),
+                ));
+            }
+            pts.push((a, p));
+        }
+        if pts.len() < 8 {
+            return Err(bad(
+                1,
+                "at least 8 samples over the cycle are needed".into(),
+            ));
+        }
+        // Periodic linear interpolation onto 0.5° from firing TDC.
+        let step_deg = 0.5;
+        let first = pts[0].0;
+        let xs: Vec<f64> = pts.iter().map(|(a, _)| a - first).collect();
+        let gauge_pa = (0..1440)
+            .map(|i| {
+                let x = (i as f64 * step_deg - first).rem_euclid(720.0);
+                let k = xs.partition_point(|&v| v <= x);
+                let (x0, p0, x1, p1) = if k == 0 || k == xs.len() {
+                    let (xl, pl) = (xs[xs.len() - 1], pts[pts.len() - 1].1);
+                    (
+                        xl - if k == 0 { 720.0 } else { 0.0 },
+                        pl,
+                        xs[0] + if k == 0 { 0.0 } else { 720.0 },
+                        pts[0].1,
+                    )
+                } else {
+                    (xs[k - 1], pts[k - 1].1, xs[k], pts[k].1)
+                };
+                let t = if x1 > x0 { (x - x0) / (x1 - x0) } else { 0.0 };
+                p0 + t * (p1 - p0)
+            })
+            .collect();
+        Ok(Self { step_deg, gauge_pa })
+    }
 }
 
 impl SyntheticPressure {
@@ -256,6 +375,38 @@ impl SyntheticPressure {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn measured_trace_reads_units_and_resamples() {
+        // A triangle peaking at 360°: resampled values are exact for linear data.
+        let make = |peak: f64, header: &str| {
+            let mut text = format!("crank_angle_deg,{header}\n");
+            for i in 0..72 {
+                let a = i as f64 * 10.0;
+                text.push_str(&format!(
+                    "{a},{}\n",
+                    peak * (1.0 - (a - 360.0).abs() / 360.0)
+                ));
+            }
+            text
+        };
+        let text = make(120.0, "pressure_bar");
+        let t = PressureTrace::from_csv_str(&text, "t.csv").unwrap();
+        assert!((t.at(360.0) - 120e5).abs() < 1e-6);
+        assert!((t.at(180.0) - 60e5).abs() < 1e-6);
+        assert!((t.at(715.0) - 120e5 * 5.0 / 360.0).abs() < 1e-3);
+        let t2 = PressureTrace::from_csv_str(&make(12.0, "pressure_mpa"), "t.csv").unwrap();
+        assert!((t2.at(360.0) - 12e6).abs() < 1e-3);
+        // 120 read as MPa is beyond the 1000 bar limit.
+        let e = PressureTrace::from_csv_str(&make(120.0, "pressure_mpa"), "t.csv").unwrap_err();
+        assert!(e.to_string().contains("1000 bar"), "{e}");
+        let e = PressureTrace::from_csv_str("crank_angle_deg,p\n0,1\n", "t.csv").unwrap_err();
+        assert!(e.to_string().contains("pressure_bar"), "{e}");
+        let e = PressureTrace::from_csv_str(&text.replace("180,60", "180,NaN"), "t.csv")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 20"), "{e}");
+    }
 
     #[test]
     fn motored_cycle_is_polytropic_and_symmetric() {

@@ -1,0 +1,796 @@
+//! Study files: the engine, its seven main bearings, the oil cases, the operating conditions
+//! and the numerics, as a TOML file with engineering units in the keys (`clearance_um`), read
+//! with serde and checked field by field before anything runs.
+//!
+//! This module owns the file format and its conversion to the SI problem data of the layers
+//! below (engine, film, cycle). It runs nothing itself; [`run`] simulates operating conditions.
+//! It must not know how the optimizer varies a design: a design reaches it as plain overrides
+//! ([`DesignOverrides`]).
+
+pub mod run;
+pub mod write;
+
+use crate::engine::{Engine, PressureTrace, SyntheticPressure};
+use crate::film::{BearingGeometry, FilmProblem, Grid, Supply, SupplyFeature};
+use crate::oil::{database, FilmViscosity, Oil, ViscosityModel};
+use crate::surface::{effective_modulus_pa, AsperityModel, Contact, Roughness};
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+
+/// Errors of reading or checking a study file. Every message names the file and the field.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    /// The file could not be read.
+    #[error("{path}: {message}")]
+    Io {
+        /// File.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
+    /// TOML syntax or a field of the wrong type or name.
+    #[error("{path}: {message}")]
+    Parse {
+        /// File.
+        path: String,
+        /// The parser's message (with line and column).
+        message: String,
+    },
+    /// A value out of its allowed range.
+    #[error("{path}: `{field}` = {value}: allowed {allowed}")]
+    Invalid {
+        /// File.
+        path: String,
+        /// Field, dotted (`condition[2].speed_rpm`).
+        field: String,
+        /// The value given.
+        value: String,
+        /// What is allowed.
+        allowed: String,
+    },
+}
+
+/// Engine data of the study file (mm, kg).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct EngineSpec {
+    /// Cylinder bore, mm.
+    pub bore_mm: f64,
+    /// Stroke, mm.
+    pub stroke_mm: f64,
+    /// Con-rod length between centres, mm.
+    pub conrod_mm: f64,
+    /// Reciprocating mass per cylinder, kg.
+    pub reciprocating_mass_kg: f64,
+    /// Rotating mass per throw at the crank radius, kg.
+    pub rotating_mass_kg: f64,
+    /// Firing order, cylinders numbered from the free end.
+    pub firing_order: Vec<usize>,
+    /// Main bearing with the thrust bearing beside it (1-based; axial loads are neglected).
+    #[serde(default = "default_thrust")]
+    pub thrust_bearing_beside: usize,
+}
+
+fn default_thrust() -> usize {
+    6
+}
+
+/// Main-bearing data shared by all seven, with optional per-bearing overrides.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct BearingSpec {
+    /// Journal diameter, mm.
+    pub diameter_mm: f64,
+    /// Bearing (land) width, mm.
+    pub width_mm: f64,
+    /// Radial clearance, µm.
+    pub clearance_um: f64,
+    /// Journal RMS roughness Rq, µm.
+    pub rq_journal_um: f64,
+    /// Shell RMS roughness Rq, µm.
+    pub rq_shell_um: f64,
+    /// Axial supply groove centre, degrees in the bearing frame (90 = top, cylinder side).
+    pub supply_groove_center_deg: f64,
+    /// Axial supply groove width, degrees.
+    pub supply_groove_width_deg: f64,
+    /// Journal Young's modulus, GPa.
+    pub e_journal_gpa: f64,
+    /// Journal Poisson ratio.
+    pub nu_journal: f64,
+    /// Shell lining Young's modulus, GPa.
+    pub e_shell_gpa: f64,
+    /// Shell lining Poisson ratio.
+    pub nu_shell: f64,
+    /// Asperity contact model: `exact` Greenwood–Tripp or `paper_fit`.
+    #[serde(default = "default_asperity")]
+    pub asperity_model: String,
+    /// Per-bearing changes (e.g. a narrower thrust-side bearing).
+    #[serde(default, rename = "override")]
+    pub overrides: Vec<BearingOverride>,
+}
+
+fn default_asperity() -> String {
+    "exact".into()
+}
+
+/// Changes of one main bearing from the shared data.
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct BearingOverride {
+    /// Bearing number, 1 (free end) … 7 (flywheel end).
+    pub bearing: usize,
+    /// Journal diameter, mm.
+    pub diameter_mm: Option<f64>,
+    /// Bearing width, mm.
+    pub width_mm: Option<f64>,
+    /// Radial clearance, µm.
+    pub clearance_um: Option<f64>,
+}
+
+/// One oil case: an oil of the database and the viscosity model.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct OilCase {
+    /// Case label used in the results (`15w40_t`).
+    pub name: String,
+    /// Oil name in the database (`SAE 15W40`).
+    pub oil: String,
+    /// `t` = η(T), `tp` = η(T,p), `tps` = η(T,p,γ̇).
+    pub viscosity_model: String,
+}
+
+/// How the main-bearing loads are found.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum LoadModel {
+    /// Each throw's force split between its two neighbouring bearings (paper's simple beam).
+    #[default]
+    Determinate,
+    /// The flexible crankshaft on the seven films (statically indeterminate).
+    Coupled,
+}
+
+/// Numerics of the bearing runs.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Numerics {
+    /// Film grid, `AXIALxCIRCUMFERENTIAL` cells.
+    #[serde(default = "default_grid")]
+    pub grid: String,
+    /// Crank-angle step, degrees (divides 720).
+    #[serde(default = "default_step")]
+    pub step_deg: f64,
+    /// Most cycles per bearing before giving up on periodicity.
+    #[serde(default = "default_cycles")]
+    pub max_cycles: usize,
+    /// Periodicity tolerance (journal position at the cycle start, fraction of clearance).
+    #[serde(default = "default_periodicity")]
+    pub periodicity: f64,
+    /// Load model.
+    #[serde(default)]
+    pub load_model: LoadModel,
+}
+
+fn default_grid() -> String {
+    "24x240".into()
+}
+fn default_step() -> f64 {
+    4.0
+}
+fn default_cycles() -> usize {
+    8
+}
+fn default_periodicity() -> f64 {
+    1e-3
+}
+
+impl Default for Numerics {
+    fn default() -> Self {
+        Self {
+            grid: default_grid(),
+            step_deg: default_step(),
+            max_cycles: default_cycles(),
+            periodicity: default_periodicity(),
+            load_model: LoadModel::Determinate,
+        }
+    }
+}
+
+/// One operating condition.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Condition {
+    /// Name used on the command line and in results (`1900rpm`).
+    pub name: String,
+    /// Engine speed, rpm.
+    pub speed_rpm: f64,
+    /// Peak cylinder pressure (gauge) of the synthetic trace, MPa.
+    pub peak_pressure_mpa: Option<f64>,
+    /// Closed-cycle IMEP of the synthetic trace, MPa.
+    pub imep_mpa: Option<f64>,
+    /// A measured trace instead (CSV `crank_angle_deg` and `pressure_bar` or `pressure_mpa`,
+    /// gauge; relative to the study file).
+    pub pressure_trace: Option<PathBuf>,
+    /// Intake manifold (absolute) pressure of the synthetic trace, bar; sets the compression
+    /// line (default 4.5 bar, a boosted rated point).
+    pub manifold_pressure_bar: Option<f64>,
+    /// Oil gallery (supply) gauge pressure, bar.
+    pub supply_pressure_bar: f64,
+    /// Oil supply temperature, °C.
+    pub oil_temperature_c: f64,
+    /// Film temperature rise over the supply, K (isothermal film at supply + rise).
+    #[serde(default)]
+    pub temperature_rise_c: f64,
+    /// Share of the endurance cycle, %.
+    #[serde(default)]
+    pub time_share_pct: f64,
+}
+
+/// A study file.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Study {
+    /// Study name (results go to results/<name>/).
+    pub name: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// The engine.
+    pub engine: EngineSpec,
+    /// The main bearings.
+    pub main_bearings: BearingSpec,
+    /// Oil cases (at least one).
+    #[serde(rename = "case")]
+    pub cases: Vec<OilCase>,
+    /// Numerics.
+    #[serde(default)]
+    pub numerics: Numerics,
+    /// Operating conditions (at least one).
+    #[serde(rename = "condition")]
+    pub conditions: Vec<Condition>,
+    /// Where the file was read from (for relative paths and messages).
+    #[serde(skip)]
+    pub origin: PathBuf,
+}
+
+/// Design changes applied on top of a study (what the optimizer varies), SI.
+#[derive(Clone, Debug, Default)]
+pub struct DesignOverrides {
+    /// Radial clearance of every main bearing, m.
+    pub clearance_m: Option<f64>,
+    /// Composite roughness σ, m (split between journal and shell in the study's ratio).
+    pub sigma_m: Option<f64>,
+    /// An oil replacing the case's (e.g. fitted from grade parameters).
+    pub oil: Option<Oil>,
+}
+
+/// The default engine study, embedded (studies/default-engine.toml).
+pub const DEFAULT_ENGINE_STUDY: &str = include_str!("../../studies/default-engine.toml");
+
+impl Study {
+    /// Reads and checks a study file.
+    pub fn load(path: &Path) -> Result<Self, StudyError> {
+        let text = std::fs::read_to_string(path).map_err(|e| StudyError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Self::parse(&text, path)
+    }
+
+    /// Parses and checks study text; `origin` names it in messages and anchors relative paths.
+    pub fn parse(text: &str, origin: &Path) -> Result<Self, StudyError> {
+        let mut s: Study = toml::from_str(text).map_err(|e| StudyError::Parse {
+            path: origin.display().to_string(),
+            message: e.to_string(),
+        })?;
+        s.origin = origin.to_path_buf();
+        s.validate()?;
+        Ok(s)
+    }
+
+    fn invalid(&self, field: impl Into<String>, value: impl ToString, allowed: &str) -> StudyError {
+        StudyError::Invalid {
+            path: self.origin.display().to_string(),
+            field: field.into(),
+            value: value.to_string(),
+            allowed: allowed.into(),
+        }
+    }
+
+    fn check(
+        &self,
+        field: &str,
+        v: f64,
+        lo: f64,
+        hi: f64,
+        allowed: &str,
+    ) -> Result<(), StudyError> {
+        if v.is_finite() && v >= lo && v <= hi {
+            Ok(())
+        } else {
+            Err(self.invalid(field, v, allowed))
+        }
+    }
+
+    /// Checks every field's range (the message names the file, the field and the range).
+    pub fn validate(&self) -> Result<(), StudyError> {
+        let e = &self.engine;
+        self.check("engine.bore_mm", e.bore_mm, 20.0, 1000.0, "20 to 1000 mm")?;
+        self.check(
+            "engine.stroke_mm",
+            e.stroke_mm,
+            20.0,
+            2000.0,
+            "20 to 2000 mm",
+        )?;
+        self.check(
+            "engine.conrod_mm",
+            e.conrod_mm,
+            0.6 * e.stroke_mm,
+            5.0 * e.stroke_mm,
+            "more than half the stroke (0.6 to 5 strokes)",
+        )?;
+        self.check(
+            "engine.reciprocating_mass_kg",
+            e.reciprocating_mass_kg,
+            0.0,
+            1000.0,
+            "0 to 1000 kg",
+        )?;
+        self.check(
+            "engine.rotating_mass_kg",
+            e.rotating_mass_kg,
+            0.0,
+            1000.0,
+            "0 to 1000 kg",
+        )?;
+        let engine = self.engine();
+        engine.validate().map_err(|err| {
+            self.invalid(
+                "engine.firing_order",
+                format!("{:?}", e.firing_order),
+                &err.to_string(),
+            )
+        })?;
+        let nb = self.bearings();
+        if !(1..=nb).contains(&e.thrust_bearing_beside) {
+            return Err(self.invalid(
+                "engine.thrust_bearing_beside",
+                e.thrust_bearing_beside,
+                &format!("1 to {nb}"),
+            ));
+        }
+        let b = &self.main_bearings;
+        self.check(
+            "main_bearings.diameter_mm",
+            b.diameter_mm,
+            10.0,
+            1000.0,
+            "10 to 1000 mm",
+        )?;
+        self.check(
+            "main_bearings.width_mm",
+            b.width_mm,
+            2.0,
+            1000.0,
+            "2 to 1000 mm",
+        )?;
+        self.check(
+            "main_bearings.clearance_um",
+            b.clearance_um,
+            1.0,
+            0.05 * b.diameter_mm * 1e3,
+            "1 µm to 5 % of the diameter (c ≪ R)",
+        )?;
+        for (f, v) in [
+            ("main_bearings.rq_journal_um", b.rq_journal_um),
+            ("main_bearings.rq_shell_um", b.rq_shell_um),
+        ] {
+            self.check(f, v, 0.0, 0.25 * b.clearance_um, "0 to a quarter clearance")?;
+        }
+        self.check(
+            "main_bearings.supply_groove_width_deg",
+            b.supply_groove_width_deg,
+            0.1,
+            179.0,
+            "0.1 to 179 degrees",
+        )?;
+        self.check(
+            "main_bearings.supply_groove_center_deg",
+            b.supply_groove_center_deg,
+            -360.0,
+            360.0,
+            "-360 to 360 degrees",
+        )?;
+        for (f, v) in [
+            ("main_bearings.e_journal_gpa", b.e_journal_gpa),
+            ("main_bearings.e_shell_gpa", b.e_shell_gpa),
+        ] {
+            self.check(f, v, 1.0, 1000.0, "1 to 1000 GPa")?;
+        }
+        for (f, v) in [
+            ("main_bearings.nu_journal", b.nu_journal),
+            ("main_bearings.nu_shell", b.nu_shell),
+        ] {
+            self.check(f, v, 0.0, 0.499, "0 to 0.499")?;
+        }
+        if !matches!(b.asperity_model.as_str(), "exact" | "paper_fit") {
+            return Err(self.invalid(
+                "main_bearings.asperity_model",
+                &b.asperity_model,
+                "exact, paper_fit",
+            ));
+        }
+        for (i, o) in b.overrides.iter().enumerate() {
+            if !(1..=nb).contains(&o.bearing) {
+                return Err(self.invalid(
+                    format!("main_bearings.override[{i}].bearing"),
+                    o.bearing,
+                    &format!("1 to {nb}"),
+                ));
+            }
+            for (f, v, lo, hi) in [
+                ("diameter_mm", o.diameter_mm, 10.0, 1000.0),
+                ("width_mm", o.width_mm, 2.0, 1000.0),
+                ("clearance_um", o.clearance_um, 1.0, 5000.0),
+            ] {
+                if let Some(v) = v {
+                    self.check(
+                        &format!("main_bearings.override[{i}].{f}"),
+                        v,
+                        lo,
+                        hi,
+                        &format!("{lo} to {hi}"),
+                    )?;
+                }
+            }
+        }
+        if self.cases.is_empty() {
+            return Err(self.invalid("case", "none", "at least one [[case]]"));
+        }
+        let db = database();
+        for (i, c) in self.cases.iter().enumerate() {
+            db.get(&c.oil)
+                .map_err(|err| self.invalid(format!("case[{i}].oil"), &c.oil, &err.to_string()))?;
+            c.viscosity_model.parse::<ViscosityModel>().map_err(|_| {
+                self.invalid(
+                    format!("case[{i}].viscosity_model"),
+                    &c.viscosity_model,
+                    "t, tp, tps",
+                )
+            })?;
+            if self.cases[..i].iter().any(|o| o.name == c.name) {
+                return Err(self.invalid(format!("case[{i}].name"), &c.name, "unique names"));
+            }
+        }
+        let n = &self.numerics;
+        parse_grid(&n.grid).map_err(|a| self.invalid("numerics.grid", &n.grid, &a))?;
+        if !(n.step_deg > 0.0
+            && n.step_deg <= 10.0
+            && ((720.0 / n.step_deg).round() * n.step_deg - 720.0).abs() < 1e-9)
+        {
+            return Err(self.invalid(
+                "numerics.step_deg",
+                n.step_deg,
+                "(0, 10] degrees dividing 720",
+            ));
+        }
+        if !(1..=100).contains(&n.max_cycles) {
+            return Err(self.invalid("numerics.max_cycles", n.max_cycles, "1 to 100"));
+        }
+        self.check(
+            "numerics.periodicity",
+            n.periodicity,
+            1e-9,
+            0.5,
+            "1e-9 to 0.5",
+        )?;
+        if self.conditions.is_empty() {
+            return Err(self.invalid("condition", "none", "at least one [[condition]]"));
+        }
+        for (i, c) in self.conditions.iter().enumerate() {
+            let f = |name: &str| format!("condition[{i}].{name}");
+            self.check(
+                &f("speed_rpm"),
+                c.speed_rpm,
+                100.0,
+                10000.0,
+                "100 to 10000 rpm",
+            )?;
+            self.check(
+                &f("supply_pressure_bar"),
+                c.supply_pressure_bar,
+                0.0,
+                100.0,
+                "0 to 100 bar",
+            )?;
+            self.check(
+                &f("oil_temperature_c"),
+                c.oil_temperature_c,
+                -30.0,
+                200.0,
+                "-30 to 200 °C",
+            )?;
+            self.check(
+                &f("temperature_rise_c"),
+                c.temperature_rise_c,
+                0.0,
+                100.0,
+                "0 to 100 K",
+            )?;
+            self.check(
+                &f("time_share_pct"),
+                c.time_share_pct,
+                0.0,
+                100.0,
+                "0 to 100 %",
+            )?;
+            if let Some(m) = c.manifold_pressure_bar {
+                self.check(
+                    &f("manifold_pressure_bar"),
+                    m,
+                    0.3,
+                    10.0,
+                    "0.3 to 10 bar (absolute)",
+                )?;
+            }
+            match (&c.pressure_trace, c.peak_pressure_mpa, c.imep_mpa) {
+                (Some(_), None, None) => {}
+                (None, Some(p), imep) => {
+                    self.check(&f("peak_pressure_mpa"), p, 1.0, 60.0, "1 to 60 MPa")?;
+                    if let Some(m) = imep {
+                        self.check(&f("imep_mpa"), m, 0.05, 10.0, "0.05 to 10 MPa")?;
+                    }
+                }
+                _ => {
+                    return Err(self.invalid(
+                        f("pressure_trace"),
+                        "",
+                        "either pressure_trace, or peak_pressure_mpa (with optional imep_mpa)",
+                    ))
+                }
+            }
+            if self.conditions[..i].iter().any(|o| o.name == c.name) {
+                return Err(self.invalid(f("name"), &c.name, "unique names"));
+            }
+        }
+        let share: f64 = self.conditions.iter().map(|c| c.time_share_pct).sum();
+        if share > 0.0 && (share - 100.0).abs() > 0.5 {
+            return Err(self.invalid(
+                "condition[*].time_share_pct",
+                format!("sum {share:.2}"),
+                "shares summing to 100 % (±0.5), or all zero",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Number of main bearings (cylinders + 1).
+    pub fn bearings(&self) -> usize {
+        self.engine.firing_order.len() + 1
+    }
+
+    /// The engine in SI.
+    pub fn engine(&self) -> Engine {
+        let e = &self.engine;
+        Engine {
+            bore_m: e.bore_mm * 1e-3,
+            stroke_m: e.stroke_mm * 1e-3,
+            conrod_m: e.conrod_mm * 1e-3,
+            reciprocating_mass_kg: e.reciprocating_mass_kg,
+            rotating_mass_kg: e.rotating_mass_kg,
+            firing_order: e.firing_order.clone(),
+        }
+    }
+
+    /// The grid of the numerics.
+    pub fn grid(&self) -> Grid {
+        parse_grid(&self.numerics.grid).expect("validated")
+    }
+
+    /// Condition by name.
+    pub fn condition(&self, name: &str) -> Result<&Condition, StudyError> {
+        self.conditions
+            .iter()
+            .find(|c| c.name == name)
+            .ok_or_else(|| {
+                let names: Vec<&str> = self.conditions.iter().map(|c| c.name.as_str()).collect();
+                self.invalid("--condition", name, &names.join(", "))
+            })
+    }
+
+    /// The cylinder pressure trace of a condition (synthetic, or read from its CSV).
+    pub fn pressure_trace(&self, c: &Condition) -> Result<PressureTrace, StudyError> {
+        let engine = self.engine();
+        if let Some(p) = &c.pressure_trace {
+            let path = self
+                .origin
+                .parent()
+                .map_or_else(|| p.clone(), |d| d.join(p));
+            return PressureTrace::from_csv(&path).map_err(|e| StudyError::Invalid {
+                path: self.origin.display().to_string(),
+                field: format!("condition `{}`.pressure_trace", c.name),
+                value: path.display().to_string(),
+                allowed: e.to_string(),
+            });
+        }
+        let peak = c.peak_pressure_mpa.expect("validated") * 1e6;
+        let mut base = SyntheticPressure::default();
+        if let Some(m) = c.manifold_pressure_bar {
+            base.manifold_pa = m * 1e5;
+        }
+        let synth = match c.imep_mpa {
+            Some(imep) => base.calibrated_to(&engine, peak, imep * 1e6),
+            None => base.calibrated(&engine, peak),
+        }
+        .map_err(|e| {
+            self.invalid(
+                format!("condition `{}`.peak_pressure_mpa / imep_mpa", c.name),
+                format!("{peak:.3e} Pa"),
+                &e.to_string(),
+            )
+        })?;
+        Ok(synth.trace(&engine, 0.5))
+    }
+
+    /// Oil of a case (the design's oil when it overrides).
+    pub fn oil(&self, case: &OilCase, design: &DesignOverrides) -> Oil {
+        design
+            .oil
+            .clone()
+            .unwrap_or_else(|| database().get(&case.oil).expect("validated").clone())
+    }
+
+    /// The film problem of main bearing `bearing` (1-based) at a condition and oil case.
+    pub fn bearing_problem(
+        &self,
+        bearing: usize,
+        condition: &Condition,
+        case: &OilCase,
+        design: &DesignOverrides,
+        grid: Grid,
+    ) -> FilmProblem {
+        let b = &self.main_bearings;
+        let o = b.overrides.iter().find(|o| o.bearing == bearing);
+        let d = o.and_then(|o| o.diameter_mm).unwrap_or(b.diameter_mm) * 1e-3;
+        let w = o.and_then(|o| o.width_mm).unwrap_or(b.width_mm) * 1e-3;
+        let c = design
+            .clearance_m
+            .unwrap_or(o.and_then(|o| o.clearance_um).unwrap_or(b.clearance_um) * 1e-6);
+        let (rj, rs) = (b.rq_journal_um * 1e-6, b.rq_shell_um * 1e-6);
+        let roughness = match design.sigma_m {
+            Some(sigma) => {
+                let s0 = rj.hypot(rs);
+                let k = if s0 > 0.0 { sigma / s0 } else { 0.0 };
+                if s0 > 0.0 {
+                    Roughness {
+                        rq_journal_m: rj * k,
+                        rq_shell_m: rs * k,
+                        gamma: 1.0,
+                    }
+                } else {
+                    Roughness::composite(sigma)
+                }
+            }
+            None => Roughness {
+                rq_journal_m: rj,
+                rq_shell_m: rs,
+                gamma: 1.0,
+            },
+        };
+        let model: ViscosityModel = case.viscosity_model.parse().expect("validated");
+        let t = condition.oil_temperature_c + condition.temperature_rise_c;
+        let viscosity: FilmViscosity = self.oil(case, design).film_viscosity(model, t);
+        let asperity = if b.asperity_model == "paper_fit" {
+            AsperityModel::PaperFit
+        } else {
+            AsperityModel::Exact
+        };
+        FilmProblem {
+            geometry: BearingGeometry {
+                radius_m: 0.5 * d,
+                length_m: w,
+                clearance_m: c,
+            },
+            grid,
+            supply: vec![Supply {
+                feature: SupplyFeature::AxialGroove {
+                    center_rad: b.supply_groove_center_deg.to_radians(),
+                    width_rad: b.supply_groove_width_deg.to_radians(),
+                },
+                pressure_pa: condition.supply_pressure_bar * 1e5,
+            }],
+            roughness,
+            contact: Contact::new(
+                asperity,
+                effective_modulus_pa(
+                    b.e_journal_gpa * 1e9,
+                    b.nu_journal,
+                    b.e_shell_gpa * 1e9,
+                    b.nu_shell,
+                ),
+            ),
+            viscosity,
+            speed_rad_s: condition.speed_rpm * PI / 30.0,
+        }
+    }
+}
+
+/// Parses `AXIALxCIRCUMFERENTIAL` (e.g. `24x240`); the error says what is allowed.
+pub fn parse_grid(s: &str) -> Result<Grid, String> {
+    let allowed = "AXIALxCIRCUMFERENTIAL with 4 <= axial <= 400 and 16 <= circumferential <= 4000 cells, e.g. 24x240".to_string();
+    let (a, c) = s.split_once(['x', 'X']).ok_or_else(|| allowed.clone())?;
+    let (a, c): (usize, usize) = (
+        a.trim().parse().map_err(|_| allowed.clone())?,
+        c.trim().parse().map_err(|_| allowed.clone())?,
+    );
+    if !(4..=400).contains(&a) || !(16..=4000).contains(&c) {
+        return Err(allowed);
+    }
+    Ok(Grid {
+        n_axial: a,
+        n_circ: c,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn default_study() -> Study {
+        Study::parse(
+            DEFAULT_ENGINE_STUDY,
+            Path::new("studies/default-engine.toml"),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn default_study_loads_with_the_papers_conditions() {
+        let s = default_study();
+        let names: Vec<&str> = s.conditions.iter().map(|c| c.name.as_str()).collect();
+        assert_eq!(
+            names,
+            ["600rpm", "1000rpm", "1400rpm", "1900rpm", "2150rpm"]
+        );
+        assert_eq!(s.bearings(), 7);
+        let share: f64 = s.conditions.iter().map(|c| c.time_share_pct).sum();
+        assert!((share - 100.0).abs() < 0.01);
+    }
+
+    #[test]
+    fn out_of_range_field_is_named_with_the_file_and_range() {
+        let text = DEFAULT_ENGINE_STUDY.replace("clearance_um = 55.0", "clearance_um = -3.0");
+        let e = Study::parse(&text, Path::new("x.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("x.toml") && e.contains("main_bearings.clearance_um"),
+            "{e}"
+        );
+        let text =
+            DEFAULT_ENGINE_STUDY.replace("name = \"1900rpm\"", "name = \"1900rpm\"\nspeedrpm = 3");
+        let e = Study::parse(&text, Path::new("x.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("speedrpm"), "{e}");
+    }
+
+    #[test]
+    fn bearing_problem_is_si_and_design_overrides_apply() {
+        let s = default_study();
+        let c = s.condition("1900rpm").unwrap();
+        let p = s.bearing_problem(1, c, &s.cases[0], &DesignOverrides::default(), s.grid());
+        assert!((p.geometry.clearance_m - 55e-6).abs() < 1e-12);
+        assert!((p.speed_rad_s - 1900.0 * PI / 30.0).abs() < 1e-9);
+        let d = DesignOverrides {
+            clearance_m: Some(40e-6),
+            sigma_m: Some(0.3e-6),
+            oil: None,
+        };
+        let p = s.bearing_problem(1, c, &s.cases[0], &d, s.grid());
+        assert!((p.geometry.clearance_m - 40e-6).abs() < 1e-15);
+        assert!((p.roughness.sigma_m() - 0.3e-6).abs() < 1e-15);
+    }
+}

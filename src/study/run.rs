@@ -1,0 +1,243 @@
+//! Simulating operating conditions of a study: main-bearing loads from the crank train, then
+//! every main bearing through engine cycles until periodic, the bearings in parallel (rayon).
+//!
+//! Load model: the statically determinate split (each throw's force halved between its two
+//! neighbouring main bearings, the paper's simple-beam check). The coupled flexible-crankshaft
+//! model is not wired in yet and is refused with a clear message. Counterweights are
+//! neglected (as in `engine/`), the bearings are aligned (no journal tilt), the housing is
+//! rigid and the film isothermal at supply temperature + the condition's rise.
+
+use super::{Condition, DesignOverrides, LoadModel, OilCase, Study, StudyError};
+use crate::cycle::{run_cycles, CycleError, CycleResult, CycleSettings, LoadDiagram};
+use crate::engine::determinate_bearing_loads;
+use crate::film::{FilmPattern, FilmSettings, FilmSolver, Grid};
+use rayon::prelude::*;
+use std::f64::consts::PI;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Numerics of a run (the study's, possibly coarsened for exploration).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunSettings {
+    /// Film grid.
+    pub grid: Grid,
+    /// Crank-angle step, degrees.
+    pub step_deg: f64,
+    /// Most cycles per bearing.
+    pub max_cycles: usize,
+    /// Periodicity tolerance (fraction of clearance).
+    pub periodicity: f64,
+}
+
+impl RunSettings {
+    /// The study's own numerics.
+    pub fn of(study: &Study) -> Self {
+        Self {
+            grid: study.grid(),
+            step_deg: study.numerics.step_deg,
+            max_cycles: study.numerics.max_cycles,
+            periodicity: study.numerics.periodicity,
+        }
+    }
+}
+
+/// Errors of a run.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The study data.
+    #[error(transparent)]
+    Study(#[from] StudyError),
+    /// A capability that is not available yet.
+    #[error("{0}")]
+    NotAvailable(String),
+    /// A bearing's cycle run failed.
+    #[error("main bearing {bearing} at {condition} ({case}): {source}")]
+    Bearing {
+        /// Bearing number (1-based).
+        bearing: usize,
+        /// Condition name.
+        condition: String,
+        /// Oil case name.
+        case: String,
+        /// What failed.
+        #[source]
+        source: CycleError,
+    },
+}
+
+/// One main bearing's run.
+#[derive(Clone, Debug)]
+pub struct BearingRun {
+    /// Bearing number, 1 (free end) … 7 (flywheel end).
+    pub bearing: usize,
+    /// Its load diagram (bearing frame, the force the journal puts on the film).
+    pub load: LoadDiagram,
+    /// The periodic cycle.
+    pub cycle: CycleResult,
+    /// Radial clearance, m (for orbits in clearance units).
+    pub clearance_m: f64,
+}
+
+/// One operating condition with one oil case.
+#[derive(Clone, Debug)]
+pub struct ConditionRun {
+    /// Condition name.
+    pub condition: String,
+    /// Oil case name.
+    pub case: String,
+    /// Engine speed, rpm.
+    pub speed_rpm: f64,
+    /// Endurance-cycle share, %.
+    pub time_share_pct: f64,
+    /// Effective film temperature, °C.
+    pub film_temperature_c: f64,
+    /// Per bearing, MB1 first.
+    pub bearings: Vec<BearingRun>,
+    /// Wall time, s.
+    pub wall_s: f64,
+}
+
+impl ConditionRun {
+    /// Cycle-mean hydraulic friction power summed over the bearings, W.
+    pub fn hydraulic_power_w(&self) -> f64 {
+        self.bearings
+            .iter()
+            .map(|b| b.cycle.summary.mean_hydraulic_power_w)
+            .sum()
+    }
+
+    /// Cycle-mean asperity friction power summed over the bearings, W.
+    pub fn asperity_power_w(&self) -> f64 {
+        self.bearings
+            .iter()
+            .map(|b| b.cycle.summary.mean_asperity_power_w)
+            .sum()
+    }
+
+    /// Smallest cycle minimum film over the bearings, m, and the bearing (1-based).
+    pub fn min_h_min(&self) -> (f64, usize) {
+        self.bearings
+            .iter()
+            .map(|b| (b.cycle.summary.min_h_min_m, b.bearing))
+            .fold((f64::INFINITY, 0), |a, b| if b.0 < a.0 { b } else { a })
+    }
+
+    /// Largest peak pressure over the bearings, Pa.
+    pub fn max_p_max_pa(&self) -> f64 {
+        self.bearings
+            .iter()
+            .map(|b| b.cycle.summary.max_p_max_pa)
+            .fold(0.0, f64::max)
+    }
+
+    /// Whether every bearing reached periodicity.
+    pub fn periodic(&self) -> bool {
+        self.bearings.iter().all(|b| b.cycle.periodic)
+    }
+}
+
+/// Cycle-mean contact ratio of a bearing's periodic cycle.
+pub fn mean_contact_ratio(c: &CycleResult) -> f64 {
+    let n = c.steps.len().max(1) as f64;
+    c.steps.iter().map(|s| s.contact_ratio).sum::<f64>() / n
+}
+
+/// The main-bearing load diagrams of a condition (bearing frame), sampled every 0.5°.
+pub fn bearing_loads(study: &Study, condition: &Condition) -> Result<Vec<LoadDiagram>, RunError> {
+    if study.numerics.load_model == LoadModel::Coupled {
+        return Err(RunError::NotAvailable(format!(
+            "{}: numerics.load_model = \"coupled\" (flexible crankshaft on the seven films) is not available yet; use \"determinate\"",
+            study.origin.display()
+        )));
+    }
+    let engine = study.engine();
+    let trace = study.pressure_trace(condition)?;
+    let omega = condition.speed_rpm * PI / 30.0;
+    Ok(determinate_bearing_loads(
+        &engine,
+        omega,
+        |_, deg| trace.at(deg),
+        0.5,
+    ))
+}
+
+/// Runs every main bearing of `condition` with oil `case` (and the design's changes) to a
+/// periodic cycle, in parallel on the current rayon pool. `progress` receives the fraction
+/// done (0…1) from any thread.
+pub fn run_condition(
+    study: &Study,
+    condition: &Condition,
+    case: &OilCase,
+    design: &DesignOverrides,
+    settings: RunSettings,
+    progress: &(dyn Fn(f64) + Sync),
+) -> Result<ConditionRun, RunError> {
+    let start = Instant::now();
+    let loads = bearing_loads(study, condition)?;
+    let pattern = Arc::new(
+        FilmPattern::new(settings.grid)
+            .map_err(|e| RunError::NotAvailable(format!("grid: {e}")))?,
+    );
+    let nb = loads.len();
+    let done: Vec<AtomicU64> = (0..nb).map(|_| AtomicU64::new(0)).collect();
+    let report = |i: usize, f: f64| {
+        done[i].store(f.to_bits(), Ordering::Relaxed);
+        let total: f64 = done
+            .iter()
+            .map(|d| f64::from_bits(d.load(Ordering::Relaxed)))
+            .sum();
+        progress(total / nb as f64);
+    };
+    let cycle_settings = CycleSettings {
+        step_deg: settings.step_deg,
+        max_cycles: settings.max_cycles,
+        periodicity_tolerance: settings.periodicity,
+        ..Default::default()
+    };
+    let bearings: Vec<BearingRun> = loads
+        .into_par_iter()
+        .enumerate()
+        .map(|(i, load)| {
+            let bearing = i + 1;
+            let fail = |source: CycleError| RunError::Bearing {
+                bearing,
+                condition: condition.name.clone(),
+                case: case.name.clone(),
+                source,
+            };
+            let problem = study.bearing_problem(bearing, condition, case, design, settings.grid);
+            let clearance_m = problem.geometry.clearance_m;
+            let film_settings = FilmSettings {
+                keep_fields: false,
+                ..Default::default()
+            };
+            let mut solver =
+                FilmSolver::new(problem, pattern.clone(), film_settings).map_err(|e| {
+                    fail(CycleError::Film {
+                        crank_deg: 0.0,
+                        cycle: 0,
+                        source: e,
+                    })
+                })?;
+            let cycle =
+                run_cycles(&mut solver, &load, cycle_settings, |f| report(i, f)).map_err(fail)?;
+            Ok(BearingRun {
+                bearing,
+                load,
+                cycle,
+                clearance_m,
+            })
+        })
+        .collect::<Result<_, RunError>>()?;
+    progress(1.0);
+    Ok(ConditionRun {
+        condition: condition.name.clone(),
+        case: case.name.clone(),
+        speed_rpm: condition.speed_rpm,
+        time_share_pct: condition.time_share_pct,
+        film_temperature_c: condition.oil_temperature_c + condition.temperature_rise_c,
+        bearings,
+        wall_s: start.elapsed().as_secs_f64(),
+    })
+}

@@ -1,0 +1,191 @@
+//! `lubeopt run`: a study file's condition through all seven main bearings (coarse numerics so
+//! the test stays short), the tables it writes, the endurance weighting against a hand
+//! computation from conditions.csv, and bad input (exit code 2, nothing overwritten).
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("lubeopt-cli-run-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn read_csv(p: &Path) -> Vec<HashMap<String, String>> {
+    let mut r = csv::Reader::from_path(p).unwrap();
+    let h = r.headers().unwrap().clone();
+    r.records()
+        .map(|rec| {
+            let rec = rec.unwrap();
+            h.iter()
+                .zip(rec.iter())
+                .map(|(a, b)| (a.to_string(), b.to_string()))
+                .collect()
+        })
+        .collect()
+}
+
+fn num(row: &HashMap<String, String>, k: &str) -> f64 {
+    row[k]
+        .parse()
+        .unwrap_or_else(|_| panic!("{k} = {}", row[k]))
+}
+
+/// The default engine study reduced to two conditions, coarse numerics.
+fn small_study(dir: &Path) -> PathBuf {
+    let text = lubeopt::study::DEFAULT_ENGINE_STUDY
+        .replace("grid = \"24x240\"", "grid = \"8x64\"")
+        .replace("step_deg = 4.0", "step_deg = 8.0")
+        .replace("max_cycles = 8", "max_cycles = 3");
+    // Keep the 1400 and 1900 rpm conditions, shares 40/60.
+    let mut out = String::new();
+    for block in text.split("[[condition]]") {
+        if out.is_empty() {
+            out.push_str(block);
+            continue;
+        }
+        let keep = block.contains("\"1400rpm\"") || block.contains("\"1900rpm\"");
+        if keep {
+            out.push_str("[[condition]]");
+            out.push_str(
+                &block
+                    .replace("time_share_pct = 34.38", "time_share_pct = 40.0")
+                    .replace("time_share_pct = 38.74", "time_share_pct = 60.0"),
+            );
+        }
+    }
+    std::fs::create_dir_all(dir).unwrap();
+    let p = dir.join("small.toml");
+    std::fs::write(&p, out).unwrap();
+    p
+}
+
+#[test]
+fn one_condition_writes_per_bearing_results_and_json() {
+    let dir = tmp("one");
+    let study = small_study(&dir);
+    let out = dir.join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_lubeopt"))
+        .args([
+            "run",
+            study.to_str().unwrap(),
+            "--condition",
+            "1900rpm",
+            "--out",
+        ])
+        .arg(&out)
+        .args(["--format", "json"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v["wall_s"].as_f64().unwrap() > 0.0);
+    assert_eq!(v["bearings"].as_array().unwrap().len(), 7);
+    let rows = read_csv(&out.join("bearings.csv"));
+    assert_eq!(rows.len(), 7);
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(num(r, "bearing") as usize, i + 1);
+        let h = num(r, "min_h_min_um");
+        // A loaded main bearing runs well inside its 55 µm clearance with a thin film.
+        assert!(h > 0.0 && h < 55.0, "MB{} h_min {h}", i + 1);
+        assert!(num(r, "max_p_max_mpa") > 1.0);
+        assert!(num(r, "hydraulic_power_w") > 0.0);
+        for k in ["contact_ratio", "asperity_power_w"] {
+            assert!(num(r, k) >= 0.0);
+        }
+    }
+    // The JSON summary sums what bearings.csv lists.
+    let sum: f64 = rows.iter().map(|r| num(r, "hydraulic_power_w")).sum();
+    let total = v["hydraulic_power_w"].as_f64().unwrap();
+    assert!((sum - total).abs() < 1e-6 * total);
+    for f in [
+        "steps.csv",
+        "loads.svg",
+        "orbits.svg",
+        "h_min.svg",
+        "summary.json",
+    ] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    // Determinate loads: the steps' loads of all bearings sum to the throw forces, whose
+    // vertical mean over a cycle is the mean gas force minus nothing else (rotating and
+    // reciprocating inertia average to zero): it points down (−y) at every firing engine.
+    let steps = read_csv(&out.join("steps.csv"));
+    assert_eq!(steps.len(), 7 * 90);
+    let mean_fy: f64 = steps.iter().map(|r| num(r, "load_y_n")).sum::<f64>() / 90.0;
+    assert!(mean_fy < 0.0, "mean vertical load {mean_fy}");
+}
+
+#[test]
+fn all_conditions_weigh_by_time_share() {
+    let dir = tmp("all");
+    let study = small_study(&dir);
+    let out = dir.join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_lubeopt"))
+        .args(["run", study.to_str().unwrap(), "--out"])
+        .arg(&out)
+        .args(["--format", "json"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let cond = read_csv(&out.join("conditions.csv"));
+    assert_eq!(cond.len(), 2);
+    // Hand computation of the weighted hydraulic power from conditions.csv.
+    let hand: f64 = cond
+        .iter()
+        .map(|r| num(r, "time_share_pct") / 100.0 * num(r, "hydraulic_power_w"))
+        .sum();
+    let end = read_csv(&out.join("endurance.csv"));
+    let w = num(&end[0], "hydraulic_power_w");
+    assert!((w - hand).abs() < 1e-9 * hand, "{w} vs {hand}");
+    // The reference case against itself: no reduction.
+    for r in &cond {
+        assert!(num(r, "hydraulic_reduction_pct").abs() < 1e-9);
+    }
+    let bearings = read_csv(&out.join("bearings.csv"));
+    assert_eq!(bearings.len(), 14);
+    for f in [
+        "friction.svg",
+        "asperity_friction.svg",
+        "h_min_by_bearing.svg",
+        "contact_ratio.svg",
+    ] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+}
+
+#[test]
+fn bad_study_is_exit_2_naming_file_and_field_and_keeps_old_results() {
+    let dir = tmp("bad");
+    let study = small_study(&dir);
+    let text = std::fs::read_to_string(&study)
+        .unwrap()
+        .replace("clearance_um = 55.0", "clearance_um = 0.2");
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, text).unwrap();
+    let out = dir.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("keep.txt"), "old").unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_lubeopt"))
+        .args(["run", bad.to_str().unwrap(), "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("bad.toml") && err.contains("main_bearings.clearance_um"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("keep.txt")).unwrap(),
+        "old"
+    );
+    let o = Command::new(env!("CARGO_BIN_EXE_lubeopt"))
+        .args(["run", study.to_str().unwrap(), "--condition", "3000rpm"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("1400rpm"));
+}
