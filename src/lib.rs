@@ -10,6 +10,8 @@
 //! - [`crankshaft`]: the flexible crankshaft as a Timoshenko beam, Craig–Bampton reduction.
 //! - [`study`]: study files, runs of operating conditions, result writers.
 //! - [`endurance`]: endurance-cycle weighting over operating conditions.
+//! - [`optimize`]: generic optimizers (NSGA-II, SQP, Nelder–Mead), designs of experiments and
+//!   the resumable evaluation archive; it knows a simulation only through a trait.
 //!
 //! Everything inside the library is SI; engineering units appear only at the I/O boundary.
 #![warn(missing_docs)]
@@ -20,6 +22,7 @@ pub mod endurance;
 pub mod engine;
 pub mod film;
 pub mod oil;
+pub mod optimize;
 pub mod output;
 pub mod study;
 pub mod surface;

@@ -38,6 +38,31 @@ enum Command {
     /// Simulates a study (TOML): one operating condition (--condition) or all conditions ×
     /// oil cases, every main bearing to a periodic cycle, and writes tables and plots.
     Run(RunArgs),
+    /// Optimizes the main-bearing design of a study (NSGA-II over its `[optimize]` design
+    /// space; without a study file the embedded `default` study): evaluations.csv (resumable
+    /// archive), pareto.csv, pareto.svg and report.md under results/<study>/.
+    Optimize(OptimizeArgs),
+}
+
+#[derive(clap::Args)]
+struct OptimizeArgs {
+    /// Study file with an [optimize] section; the embedded default study when absent.
+    study: Option<std::path::PathBuf>,
+    /// Most evaluations (overrides population × generations).
+    #[arg(long)]
+    max_evaluations: Option<usize>,
+    /// Seed of the optimizer.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Output folder (default results/<study>/).
+    #[arg(long)]
+    out: Option<std::path::PathBuf>,
+    /// Re-evaluate this many front designs at the study's own (full) numerics.
+    #[arg(long, default_value_t = 0)]
+    confirm: usize,
 }
 
 #[derive(clap::Args)]
@@ -231,6 +256,7 @@ fn main() -> ExitCode {
         Command::Transient(args) => transient(&args),
         Command::Loads(args) => loads(&args),
         Command::Run(args) => run_study(&args),
+        Command::Optimize(args) => optimize_study(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -1037,5 +1063,233 @@ fn run_study(a: &RunArgs) -> Result<()> {
             }
         }
     }
+    Ok(())
+}
+
+fn optimize_study(a: &OptimizeArgs) -> Result<()> {
+    use lubeopt::optimize::archive::{Archive, ArchiveLayout, Archived};
+    use lubeopt::optimize::nsga2::{nsga2_with_observer, Nsga2Settings};
+    use lubeopt::optimize::pareto::non_dominated;
+    use lubeopt::output::{line_plot, Series, StagedOutput};
+    use lubeopt::study::design::{variable_columns, ParetoRow, StudyProblem, MARGINS, OBJECTIVES};
+    use lubeopt::study::run::RunSettings;
+    use lubeopt::study::{default_optimization_study, Study};
+    let study = match &a.study {
+        Some(p) => Study::load(p).map_err(|e| bad(e.to_string()))?,
+        None => Study::parse(
+            &default_optimization_study(),
+            std::path::Path::new("studies/default-engine.toml + default-optimize.toml (embedded)"),
+        )
+        .map_err(|e| bad(e.to_string()))?,
+    };
+    let spec = study.optimize.clone().ok_or_else(|| {
+        bad(format!(
+            "{}: no [optimize] section (design variables, limits)",
+            study.origin.display()
+        ))
+    })?;
+    if let Some(t) = a.threads {
+        if !(1..=256).contains(&t) {
+            return Err(bad(format!("--threads = {t}: allowed 1 to 256")));
+        }
+    }
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| std::path::Path::new("results").join(&study.name));
+    std::fs::create_dir_all(&out)?;
+    let layout = ArchiveLayout::new(
+        variable_columns(&spec),
+        OBJECTIVES.iter().map(|s| s.to_string()).collect::<Vec<_>>(),
+        MARGINS.iter().map(|s| s.to_string()).collect::<Vec<_>>(),
+    );
+    let (archive, warnings) =
+        Archive::open(out.join("evaluations.csv"), layout).map_err(|e| bad(e.to_string()))?;
+    for w in warnings {
+        eprintln!("warning: {w:?}");
+    }
+    let resumed = archive.len();
+    let fidelity = spec.fidelity();
+    let problem = StudyProblem::new(&study, &spec, spec.explore_settings(&study));
+    let archived = Archived::new(problem, archive, fidelity.clone())?;
+    let settings = Nsga2Settings {
+        population: spec.population,
+        generations: spec.generations,
+        max_evaluations: a.max_evaluations,
+        seed: a.seed.unwrap_or(spec.seed),
+        ..Default::default()
+    };
+    let planned = a
+        .max_evaluations
+        .unwrap_or(spec.population * (spec.generations + 1));
+    let bar = indicatif::ProgressBar::new(planned as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} evaluations {pos}/{len} {bar:30} {msg} elapsed {elapsed} left ≈ {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads.unwrap_or(0))
+        .build()?;
+    let start = std::time::Instant::now();
+    let result = pool
+        .install(|| {
+            nsga2_with_observer(&archived, &settings, |p| {
+                bar.set_position(p.evaluations as u64);
+                bar.set_message(format!(
+                    "feasible {} best friction {:.1} W",
+                    p.feasible,
+                    p.best.first().copied().unwrap_or(f64::INFINITY)
+                ));
+                std::ops::ControlFlow::Continue(())
+            })
+        })
+        .map_err(|e| match e {
+            lubeopt::optimize::OptimizeError::BadSettings { .. } => bad(format!("optimizer: {e}")),
+            other => anyhow::anyhow!(other),
+        })?;
+    bar.finish_and_clear();
+    let calls = archived.calls();
+    let (problem, archive) = archived.into_parts()?;
+    // The front over the whole archive (this fidelity), feasible designs only.
+    let points: Vec<lubeopt::optimize::Point> = archive
+        .records()
+        .iter()
+        .filter(|r| r.fidelity == fidelity)
+        .map(|r| lubeopt::optimize::Point {
+            x: r.x.clone(),
+            evaluation: r.evaluation.clone(),
+        })
+        .collect();
+    let mut front = non_dominated(&points);
+    front.sort_by(|p, q| p.evaluation.objectives[0].total_cmp(&q.evaluation.objectives[0]));
+    // Figures of the front at exploration fidelity (from the archive) and, for the first
+    // `confirm` designs, re-evaluated at the study's full numerics.
+    let mut rows = Vec::new();
+    for p in &front {
+        let f = lubeopt::study::design::DesignFigures {
+            friction_power_w: p.evaluation.objectives[0],
+            hydraulic_power_w: f64::NAN,
+            asperity_power_w: f64::NAN,
+            min_h_min_um: -p.evaluation.objectives[1],
+            max_p_max_mpa: spec.max_p_max_mpa - p.evaluation.margins[1],
+            critical_bearing: 0,
+            critical_condition: String::new(),
+        };
+        rows.push(ParetoRow::new(&spec, &p.x, &f, &fidelity));
+    }
+    let full = StudyProblem::new(&study, &spec, RunSettings::of(&study));
+    let mut confirmed = Vec::new();
+    for p in front.iter().take(a.confirm) {
+        match full.simulate(&p.x) {
+            Ok(f) => confirmed.push(ParetoRow::new(
+                &spec,
+                &p.x,
+                &f,
+                &format!("{}@{}deg", study.numerics.grid, study.numerics.step_deg),
+            )),
+            Err(e) => eprintln!("warning: confirmation of {:?} failed: {e}", p.x),
+        }
+    }
+    // Detailed figures (hydraulic/asperity split, critical bearing) of the front: from this
+    // run's simulations, or simulated again for designs resumed from the archive.
+    let detailed: Vec<ParetoRow> = pool.install(|| {
+        use rayon::prelude::*;
+        front
+            .par_iter()
+            .filter_map(|p| {
+                problem
+                    .details(&p.x)
+                    .or_else(|| problem.simulate(&p.x).ok())
+                    .map(|f| ParetoRow::new(&spec, &p.x, &f, &fidelity))
+            })
+            .collect()
+    });
+    let rows = if detailed.len() == rows.len() {
+        detailed
+    } else {
+        rows
+    };
+    let mut stage = StagedOutput::new(&out)?;
+    let mut all = rows.clone();
+    all.extend(confirmed.iter().cloned());
+    stage.write_csv("pareto.csv", &all)?;
+    let pts = |rs: &[ParetoRow]| {
+        rs.iter()
+            .map(|r| (r.min_h_min_um, r.friction_power_w))
+            .collect::<Vec<_>>()
+    };
+    let mut series = vec![Series {
+        label: format!("front ({fidelity})"),
+        points: pts(&rows),
+    }];
+    if !confirmed.is_empty() {
+        series.push(Series {
+            label: "confirmed (full numerics)".into(),
+            points: pts(&confirmed),
+        });
+    }
+    let p = stage.path("pareto.svg");
+    line_plot(
+        &p,
+        "Endurance-weighted friction vs worst minimum film (Pareto front)",
+        "worst min h_min (µm)",
+        "friction power (W)",
+        &series,
+    )?;
+    let mut report = format!(
+        "# {} — design optimization\n\n{}\n\nNSGA-II, population {}, {} evaluations in the archive at fidelity `{}` ({} new this run, {} resumed), {:.0} s.\n\nObjectives: endurance-weighted friction power (minimise) and the worst cycle minimum film over all bearings and conditions (maximise). Constraints: h_min ≥ {} µm, p_max ≤ {} MPa.\n\n",
+        study.name, study.description, spec.population, points.len(), fidelity, calls, resumed, start.elapsed().as_secs_f64(), spec.min_h_min_um, spec.max_p_max_mpa
+    );
+    report.push_str("## Pareto front (feasible, non-dominated)\n\n| clearance µm | roughness µm | friction W | hydraulic W | asperity W | min h_min µm | critical |\n|---|---|---|---|---|---|---|\n");
+    for r in &rows {
+        report.push_str(&format!(
+            "| {:.1} | {:.3} | {:.1} | {:.1} | {:.3} | {:.3} | MB{} at {} |\n",
+            r.clearance_um,
+            r.roughness_um,
+            r.friction_power_w,
+            r.hydraulic_power_w,
+            r.asperity_power_w,
+            r.min_h_min_um,
+            r.critical_bearing,
+            r.critical_condition
+        ));
+    }
+    if let Some(best) = rows.first() {
+        report.push_str(&format!(
+            "\n**Lowest-friction feasible design:** clearance {:.1} µm, σ {:.3} µm: {:.1} W, worst film {:.3} µm (MB{} at {}).\n",
+            best.clearance_um, best.roughness_um, best.friction_power_w, best.min_h_min_um, best.critical_bearing, best.critical_condition
+        ));
+    } else {
+        report.push_str("\nNo feasible design was found within the budget.\n");
+    }
+    if !confirmed.is_empty() {
+        report.push_str("\n## Confirmed at full numerics\n\n| clearance µm | roughness µm | friction W | min h_min µm |\n|---|---|---|---|\n");
+        for r in &confirmed {
+            report.push_str(&format!(
+                "| {:.1} | {:.3} | {:.1} | {:.3} |\n",
+                r.clearance_um, r.roughness_um, r.friction_power_w, r.min_h_min_um
+            ));
+        }
+    }
+    report.push_str("\n## Limits of this study\n\n- Exploration runs on a coarse grid and crank-angle step; figures at full numerics differ (see the confirmed rows when `--confirm N` was given).\n- Loads are statically determinate (no crankshaft flexibility), counterweights neglected, housing rigid, film isothermal at supply temperature + the condition's rise.\n- The oil is the case's; oil grade parameters are not yet design variables.\n");
+    stage.write("report.md", &report)?;
+    let dir = stage.commit()?;
+    println!(
+        "{}: {} designs on the front ({} evaluations, {} new), results in {}",
+        study.name,
+        rows.len(),
+        points.len(),
+        calls,
+        dir.display()
+    );
+    for r in rows.iter().take(5) {
+        println!(
+            "  clearance {:>6.1} µm  σ {:>5.3} µm  friction {:>8.1} W  worst h_min {:>6.3} µm",
+            r.clearance_um, r.roughness_um, r.friction_power_w, r.min_h_min_um
+        );
+    }
+    let _ = result;
     Ok(())
 }

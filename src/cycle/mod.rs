@@ -249,6 +249,7 @@ pub fn run_cycles(
                 x_nm1: [prev.ex_m, prev.ey_m],
             };
             let load = LoadTarget { force_n: w };
+            let mut substepped = false;
             let step_settings = StepSettings {
                 force_tolerance: settings.force_tolerance,
                 ..Default::default()
@@ -277,13 +278,36 @@ pub fn run_cycles(
                                 scale,
                                 inertia,
                             )
-                        })
-                        .map_err(film_err(crank % 720.0, cycle))?;
+                        });
                         fallbacks += 1;
-                        (eq.state, eq.solution, eq.iterations, eq.factorizations)
+                        match eq {
+                            Ok(eq) => (eq.state, eq.solution, eq.iterations, eq.factorizations),
+                            Err(_) => {
+                                // Last resort: the same interval in sub-steps (the load moves
+                                // less per solve); they are accepted as they go.
+                                solver.reset();
+                                let (st, sol, its) = substeps(
+                                    solver,
+                                    diagram,
+                                    crank - settings.step_deg,
+                                    settings.step_deg,
+                                    dt,
+                                    state,
+                                    prev,
+                                    settings.journal_mass_kg,
+                                    scale,
+                                    step_settings,
+                                )
+                                .map_err(film_err(crank % 720.0, cycle))?;
+                                substepped = true;
+                                (st, sol, its, 0)
+                            }
+                        }
                     }
                 };
-            solver.accept_step();
+            if !substepped {
+                solver.accept_step();
+            }
             newton += its;
             facts += fac;
             prev = state;
@@ -305,6 +329,70 @@ pub fn run_cycles(
     solver.end_transient();
     result.summary.wall_s = start.elapsed().as_secs_f64();
     Ok(result)
+}
+
+/// Advances one step of length `dt` from crank angle `crank0` in `SUBSTEPS` backward-Euler
+/// sub-steps (each accepted), for steps that neither the bordered nor the nested Newton could
+/// take in one; leaves the solver set for steps of `dt` again.
+#[allow(clippy::too_many_arguments)]
+fn substeps(
+    solver: &mut FilmSolver,
+    diagram: &LoadDiagram,
+    crank0: f64,
+    step_deg: f64,
+    dt: f64,
+    state: JournalState,
+    prev: JournalState,
+    mass_kg: f64,
+    scale: f64,
+    step_settings: StepSettings,
+) -> Result<(JournalState, FilmSolution, usize), FilmError> {
+    const SUBSTEPS: usize = 4;
+    let h = dt / SUBSTEPS as f64;
+    solver.set_time_step(h)?;
+    // Positions one sub-step apart, starting from the linear interpolation of the last step.
+    let f = 1.0 / SUBSTEPS as f64;
+    let mut before = JournalState::at(
+        state.ex_m - f * (state.ex_m - prev.ex_m),
+        state.ey_m - f * (state.ey_m - prev.ey_m),
+    );
+    let mut cur = state;
+    let mut out = None;
+    let mut its = 0;
+    for k in 1..=SUBSTEPS {
+        let w = diagram.at(crank0 + step_deg * k as f64 / SUBSTEPS as f64);
+        let inertia = JournalInertia {
+            mass_kg,
+            dt_s: h,
+            x_n: [cur.ex_m, cur.ey_m],
+            x_nm1: [before.ex_m, before.ey_m],
+        };
+        let (st, sol, i) = match solver.solve_step(w, cur, Some(inertia), scale, step_settings) {
+            Ok(o) => (o.state, o.solution, o.iterations),
+            Err(_) => {
+                solver.reset();
+                let eq = solve_force_balance_with_inertia(
+                    solver,
+                    LoadTarget { force_n: w },
+                    cur,
+                    EquilibriumSettings {
+                        tolerance: step_settings.force_tolerance,
+                        max_iterations: 60,
+                    },
+                    scale,
+                    inertia,
+                )?;
+                (eq.state, eq.solution, eq.iterations)
+            }
+        };
+        solver.accept_step();
+        its += i;
+        before = cur;
+        cur = st;
+        out = Some(sol);
+    }
+    solver.set_time_step(dt)?;
+    Ok((cur, out.expect("at least one sub-step"), its))
 }
 
 /// Keeps a trial position within the admissible eccentricity (as the equilibrium does).

@@ -7,6 +7,7 @@
 //! It must not know how the optimizer varies a design: a design reaches it as plain overrides
 //! ([`DesignOverrides`]).
 
+pub mod design;
 pub mod run;
 pub mod write;
 
@@ -249,6 +250,9 @@ pub struct Study {
     /// Operating conditions (at least one).
     #[serde(rename = "condition")]
     pub conditions: Vec<Condition>,
+    /// Design optimization (`lubeopt optimize`).
+    #[serde(default)]
+    pub optimize: Option<design::OptimizeSpec>,
     /// Where the file was read from (for relative paths and messages).
     #[serde(skip)]
     pub origin: PathBuf,
@@ -267,6 +271,13 @@ pub struct DesignOverrides {
 
 /// The default engine study, embedded (studies/default-engine.toml).
 pub const DEFAULT_ENGINE_STUDY: &str = include_str!("../../studies/default-engine.toml");
+
+/// The default optimization study (the default engine plus a design space), embedded: what
+/// `lubeopt optimize` runs without a study file.
+pub fn default_optimization_study() -> String {
+    DEFAULT_ENGINE_STUDY.replace("name = \"default-engine\"", "name = \"default\"")
+        + include_str!("../../studies/default-optimize.toml")
+}
 
 impl Study {
     /// Reads and checks a study file.
@@ -554,6 +565,9 @@ impl Study {
             if self.conditions[..i].iter().any(|o| o.name == c.name) {
                 return Err(self.invalid(f("name"), &c.name, "unique names"));
             }
+        }
+        if let Some(o) = &self.optimize {
+            o.validate(self)?;
         }
         let share: f64 = self.conditions.iter().map(|c| c.time_share_pct).sum();
         if share > 0.0 && (share - 100.0).abs() > 0.5 {
