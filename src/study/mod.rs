@@ -774,6 +774,21 @@ mod tests {
     }
 
     #[test]
+    fn paper_study_and_default_optimization_study_load() {
+        let p = Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/studies/paper-15w40-vs-0w20.toml"
+        ));
+        let s = Study::load(p).unwrap();
+        let cases: Vec<&str> = s.cases.iter().map(|c| c.name.as_str()).collect();
+        assert_eq!(cases, ["15w40_t", "0w20_t", "0w20_tps"]);
+        assert_eq!(s.conditions.len(), 5);
+        let d = Study::parse(&default_optimization_study(), Path::new("default")).unwrap();
+        assert_eq!(d.name, "default");
+        assert_eq!(d.optimize.as_ref().unwrap().variables.len(), 2);
+    }
+
+    #[test]
     fn out_of_range_field_is_named_with_the_file_and_range() {
         let text = DEFAULT_ENGINE_STUDY.replace("clearance_um = 55.0", "clearance_um = -3.0");
         let e = Study::parse(&text, Path::new("x.toml"))
