@@ -147,7 +147,13 @@ fn load_rotating_at_half_journal_speed_collapses_the_film() {
     // capacity and only squeeze resists: over a few cycles the journal runs into asperity
     // contact (h/σ < 4), whereas the same load fixed in space is carried without contact.
     let sigma = 0.5e-6;
-    let prob = bearing(ring(), Roughness::composite(sigma));
+    // A coarser grid than the other tests: the collapse does not depend on resolution, and
+    // steps deep in asperity contact are the costliest of the suite.
+    let mut prob = bearing(ring(), Roughness::composite(sigma));
+    prob.grid = Grid {
+        n_axial: 8,
+        n_circ: 64,
+    };
     let w = 30_000.0;
     let settings = CycleSettings {
         step_deg: 4.0,
@@ -332,7 +338,7 @@ fn short_bearing_mobility_reference_agrees_in_minimum_film() {
     // pressure flow (≈ 5–8 % on load at L/D = 0.2, physics.md §6) and half-Sommerfeld ignores
     // film history and reformation (JFO); both shift h_min by a few per cent at moderate ε.
     // The finite bearing carries less than Ocvirk's, so its film is thinner. Require agreement
-    // within 12 % of the reference cycle minimum (measured: 4.38 µm vs 4.82 µm, −9 %).
+    // within 12 % of the reference cycle minimum (measured: 4.37 µm vs 4.82 µm, −9 %).
     let c = 50e-6;
     let omega = 2000.0 * PI / 30.0;
     let mut prob = FilmProblem::representative_main_bearing(Grid {
@@ -376,7 +382,8 @@ fn short_bearing_mobility_reference_agrees_in_minimum_film() {
         &mut s,
         &diagram,
         CycleSettings {
-            step_deg: 2.0,
+            // 4° steps: halving them moves min h_min by < 2 % (the convergence test above).
+            step_deg: 4.0,
             max_cycles: 6,
             ..Default::default()
         },
@@ -384,6 +391,7 @@ fn short_bearing_mobility_reference_agrees_in_minimum_film() {
     )
     .unwrap();
     let ours = res.summary.min_h_min_m;
+    eprintln!("mobility reference: JFO {ours:e} m vs short bearing {reference:e} m");
     assert!(
         (ours - reference).abs() < 0.12 * reference,
         "JFO finite bearing h_min {ours} vs short-bearing mobility {reference}"

@@ -124,6 +124,9 @@ impl FilmSolver {
         let mut du = vec![0.0; 3 * n];
         let mut k_film = [[0.0; 2]; 2];
         let mut it = 0;
+        // Merit max(film, force residual) of the last iterations, and the damping of the update.
+        let mut merit: Vec<f64> = Vec::with_capacity(settings.max_iterations + 1);
+        let mut damping = 1.0_f64;
         loop {
             let (rmax, scale) = self.residual();
             let rel = rmax / scale;
@@ -146,6 +149,16 @@ impl FilmSolver {
                     residual: rel.max(gerr),
                 });
             }
+            // The semismooth iteration can fall into a two-cycle between cavitation (or
+            // contact) sets, repeating the same pair of iterates. Halve the update when two
+            // iterations made no progress, and double it back towards full steps otherwise.
+            let m = rel.max(gerr);
+            damping = if it >= 2 && m > 0.9 * merit[it - 2] {
+                (0.5 * damping).max(1.0 / 16.0)
+            } else {
+                (2.0 * damping).min(1.0)
+            };
+            merit.push(m);
             it += 1;
             self.fill_jacobian();
             // a = −J⁻¹R to the inexact-Newton tolerance.
@@ -171,13 +184,27 @@ impl FilmSolver {
                     residual: gerr,
                 });
             }
-            let mut dx = (a22 * rhs[0] - a12 * rhs[1]) / det;
-            let mut dy = (-a21 * rhs[0] + a11 * rhs[1]) / det;
+            let mut dx = damping * (a22 * rhs[0] - a12 * rhs[1]) / det;
+            let mut dy = damping * (-a21 * rhs[0] + a11 * rhs[1]) / det;
             // Steps no longer than a quarter clearance, and at most halfway to the wall.
             let step = dx.hypot(dy);
             if step > 0.25 * c {
                 dx *= 0.25 * c / step;
                 dy *= 0.25 * c / step;
+            }
+            // Trust region on the approach: the film may close by at most half its current
+            // minimum (floored at σ/4 in contact) per iteration. The asperity pressure and the
+            // film's stiffness grow steeply as h falls, so a full Newton step from a wide film
+            // overshoots into deep contact, and the semismooth iteration then cycles.
+            let e_old = s.ex_m.hypot(s.ey_m);
+            if e_old > 0.0 {
+                let approach = (dx * s.ex_m + dy * s.ey_m) / e_old;
+                let h_now = self.h_cell.iter().fold(f64::INFINITY, |a, &b| a.min(b));
+                let allowed = 0.5 * h_now.max(0.25 * sigma).max(1e-3 * c);
+                if approach > allowed {
+                    dx *= allowed / approach;
+                    dy *= allowed / approach;
+                }
             }
             let (nx, ny) = (s.ex_m + dx, s.ey_m + dy);
             let e_new = nx.hypot(ny);
@@ -190,7 +217,7 @@ impl FilmSolver {
             let (tx, ty) = (nx * scale_s, ny * scale_s);
             let (dx, dy) = (tx - s.ex_m, ty - s.ey_m);
             for cell in 0..n {
-                self.u[cell] += du[cell] + du[n + cell] * dx + du[2 * n + cell] * dy;
+                self.u[cell] += damping * du[cell] + du[n + cell] * dx + du[2 * n + cell] * dy;
             }
             s.ex_m = tx;
             s.ey_m = ty;
