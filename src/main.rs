@@ -1022,6 +1022,13 @@ fn run_study(a: &RunArgs) -> Result<()> {
     }
     let names: Vec<String> = cases.iter().map(|c| c.name.clone()).collect();
     write_study_tables(&mut stage, &runs, &names)?;
+    lubeopt::study::report::write_report(
+        &mut stage,
+        &study,
+        &runs,
+        settings,
+        start.elapsed().as_secs_f64(),
+    )?;
     let dir = stage.commit()?;
     #[derive(serde::Serialize)]
     struct StudyJson {

@@ -143,21 +143,32 @@ fn flow_factors_change_the_film_only_at_small_film_parameter() {
 
 #[test]
 fn barus_divergence_is_reported_not_returned_as_a_number() {
-    // With α = 1.2e-8 1/Pa the reduced pressure q is bounded by 1/α ≈ 83 MPa; a position whose
-    // isoviscous-in-q solution exceeds it has no Barus solution (infinite pressure). The solver
-    // must say so (physics.md: Barus is valid to roughly 100–300 MPa).
+    // With the pure Barus law (no limit) and α = 1.2e-8 1/Pa the reduced pressure q is bounded
+    // by 1/α ≈ 83 MPa; a position whose isoviscous-in-q solution exceeds it has no Barus
+    // solution (infinite pressure). The solver must say so.
     let oil = database().get("SAE 0W20").unwrap();
-    let visc = oil.film_viscosity(ViscosityModel::TemperaturePressure, 130.0);
+    let mut visc = oil.film_viscosity(ViscosityModel::TemperaturePressure, 130.0);
+    visc.barus_limit_pa = f64::INFINITY;
     let mut prob = bearing(Roughness::composite(0.5e-6), visc);
     prob.speed_rad_s = 600.0 * PI / 30.0;
-    let mut s = FilmSolver::with_problem(prob, FilmSettings::default()).unwrap();
+    let mut s = FilmSolver::with_problem(prob.clone(), FilmSettings::default()).unwrap();
     let a = (-70f64).to_radians();
-    let r = s.solve(&JournalState::at(
-        0.99 * 55e-6 * a.cos(),
-        0.99 * 55e-6 * a.sin(),
-    ));
+    let at = JournalState::at(0.99 * 55e-6 * a.cos(), 0.99 * 55e-6 * a.sin());
+    let r = s.solve(&at);
     assert!(
         matches!(r, Err(FilmError::PiezoviscousDivergence { .. })),
         "{r:?}"
+    );
+    // The default law holds η constant above its limit (physics.md: Barus is valid to roughly
+    // 100–300 MPa): the same film now has a finite pressure above the limit, and its force
+    // equals the pressure integral of the isoviscous-in-q solution mapped back through p(q),
+    // i.e. the film is the same linear problem in q.
+    prob.viscosity.barus_limit_pa = lubeopt::oil::DEFAULT_BARUS_LIMIT_PA;
+    let mut s = FilmSolver::with_problem(prob, FilmSettings::default()).unwrap();
+    let sol = s.solve(&at).unwrap();
+    assert!(
+        sol.p_max_pa > lubeopt::oil::DEFAULT_BARUS_LIMIT_PA && sol.p_max_pa.is_finite(),
+        "p_max {}",
+        sol.p_max_pa
     );
 }

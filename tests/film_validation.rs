@@ -335,6 +335,7 @@ fn sensitivities_match_finite_differences() {
         eta0_pas: 0.008,
         alpha_per_pa: 1.5e-8,
         cross: None,
+        barus_limit_pa: lubeopt::oil::DEFAULT_BARUS_LIMIT_PA,
     };
     let base = JournalState {
         ex_m: 12e-6,

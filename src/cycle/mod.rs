@@ -259,7 +259,10 @@ pub fn run_cycles(
             let (next, sol, its, fac) =
                 match solver.solve_step(w, guess, Some(inertia), scale, step_settings) {
                     Ok(o) => (o.state, o.solution, o.iterations, o.factorizations),
-                    Err(_) => {
+                    Err(e) => {
+                        if crate::film::tracing() {
+                            eprintln!("bordered step failed at {crank}°: {e}");
+                        }
                         let eq = solve_force_balance_with_inertia(
                             solver,
                             load,
@@ -285,20 +288,29 @@ pub fn run_cycles(
                             Err(_) => {
                                 // Last resort: the same interval in sub-steps (the load moves
                                 // less per solve); they are accepted as they go.
-                                solver.reset();
-                                let (st, sol, its) = substeps(
-                                    solver,
-                                    diagram,
-                                    crank - settings.step_deg,
-                                    settings.step_deg,
-                                    dt,
-                                    state,
-                                    prev,
-                                    settings.journal_mass_kg,
-                                    scale,
-                                    step_settings,
-                                )
-                                .map_err(film_err(crank % 720.0, cycle))?;
+                                // Four sub-steps, then sixteen from the same old levels.
+                                let checkpoint = solver.transient_checkpoint();
+                                let mut tries = [4, 16].into_iter().map(|n| {
+                                    if let Some(cp) = &checkpoint {
+                                        solver.restore_transient(cp);
+                                    }
+                                    solver.reset();
+                                    substeps(
+                                        solver,
+                                        diagram,
+                                        (crank - settings.step_deg, settings.step_deg),
+                                        (dt, n),
+                                        state,
+                                        prev,
+                                        settings.journal_mass_kg,
+                                        scale,
+                                        step_settings,
+                                    )
+                                });
+                                let first = tries.next().expect("two tries");
+                                let (st, sol, its) = first
+                                    .or_else(|_| tries.next().expect("two tries"))
+                                    .map_err(film_err(crank % 720.0, cycle))?;
                                 substepped = true;
                                 (st, sol, its, 0)
                             }
@@ -331,27 +343,25 @@ pub fn run_cycles(
     Ok(result)
 }
 
-/// Advances one step of length `dt` from crank angle `crank0` in `SUBSTEPS` backward-Euler
+/// Advances one step of length `dt` from crank angle `crank0` in `n_sub` backward-Euler
 /// sub-steps (each accepted), for steps that neither the bordered nor the nested Newton could
 /// take in one; leaves the solver set for steps of `dt` again.
 #[allow(clippy::too_many_arguments)]
 fn substeps(
     solver: &mut FilmSolver,
     diagram: &LoadDiagram,
-    crank0: f64,
-    step_deg: f64,
-    dt: f64,
+    (crank0, step_deg): (f64, f64),
+    (dt, n_sub): (f64, usize),
     state: JournalState,
     prev: JournalState,
     mass_kg: f64,
     scale: f64,
     step_settings: StepSettings,
 ) -> Result<(JournalState, FilmSolution, usize), FilmError> {
-    const SUBSTEPS: usize = 4;
-    let h = dt / SUBSTEPS as f64;
+    let h = dt / n_sub as f64;
     solver.set_time_step(h)?;
     // Positions one sub-step apart, starting from the linear interpolation of the last step.
-    let f = 1.0 / SUBSTEPS as f64;
+    let f = 1.0 / n_sub as f64;
     let mut before = JournalState::at(
         state.ex_m - f * (state.ex_m - prev.ex_m),
         state.ey_m - f * (state.ey_m - prev.ey_m),
@@ -359,8 +369,8 @@ fn substeps(
     let mut cur = state;
     let mut out = None;
     let mut its = 0;
-    for k in 1..=SUBSTEPS {
-        let w = diagram.at(crank0 + step_deg * k as f64 / SUBSTEPS as f64);
+    for k in 1..=n_sub {
+        let w = diagram.at(crank0 + step_deg * k as f64 / n_sub as f64);
         let inertia = JournalInertia {
             mass_kg,
             dt_s: h,

@@ -262,6 +262,7 @@ mod tests {
                 k_s: 1e-6,
                 m: 0.9,
             }),
+            barus_limit_pa: crate::oil::DEFAULT_BARUS_LIMIT_PA,
         };
         let c = 55e-6;
         let t = CoefficientTable::new(surf, c, 11.0, visc);

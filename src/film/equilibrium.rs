@@ -234,6 +234,8 @@ pub(crate) fn position_newton(
     };
     let mut accepted: Option<JournalState> = None;
     let mut last_err = f64::INFINITY;
+    let mut history: Vec<f64> = Vec::new();
+    let mut damping = 1.0_f64;
     let mut it = 0;
     while it <= settings.max_iterations {
         let sol = match solver.solve(&state) {
@@ -277,6 +279,14 @@ pub(crate) fn position_newton(
         if it == settings.max_iterations {
             break;
         }
+        // Position iterates can cycle between cavitation/contact sets (a non-smooth force):
+        // halve the step when two iterations made no progress, grow it back otherwise.
+        damping = if history.len() >= 2 && err > 0.9 * history[history.len() - 2] {
+            (0.5 * damping).max(1.0 / 16.0)
+        } else {
+            (2.0 * damping).min(1.0)
+        };
+        history.push(err);
         last_err = err;
         let e_now = state.ex_m.hypot(state.ey_m);
         let carried = sol.force_n[0].hypot(sol.force_n[1]);
@@ -294,8 +304,8 @@ pub(crate) fn position_newton(
         if !(det.abs() > 0.0 && det.is_finite()) {
             break;
         }
-        let mut dx = -(d * r[0] - b * r[1]) / det;
-        let mut dy = -(-cc * r[0] + a * r[1]) / det;
+        let mut dx = -damping * (d * r[0] - b * r[1]) / det;
+        let mut dy = -damping * (-cc * r[0] + a * r[1]) / det;
         // Keep the journal inside the admissible region: at most halfway to the wall, and
         // steps no longer than a quarter clearance.
         let step = dx.hypot(dy);

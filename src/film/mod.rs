@@ -90,7 +90,10 @@ pub use equilibrium::{
 pub use geometry::{BearingGeometry, FilmProblem, Grid, JournalState, Supply, SupplyFeature};
 pub use pattern::FilmPattern;
 pub use solution::{FilmSolution, Sensitivities};
-pub use solver::{FilmSettings, FilmSolver, SensitivityMode, StepOutcome, StepSettings};
+pub use solver::{
+    tracing, FilmSettings, FilmSolver, SensitivityMode, StepOutcome, StepSettings,
+    TransientCheckpoint,
+};
 
 pub use crate::oil::FilmViscosity;
 

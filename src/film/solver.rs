@@ -67,6 +67,10 @@ struct Transient {
     u_accepted: Vec<f64>,
 }
 
+/// A saved transient state (see [`FilmSolver::transient_checkpoint`]).
+#[derive(Clone, Debug)]
+pub struct TransientCheckpoint(Transient);
+
 impl Transient {
     /// Leading coefficient of the time derivative: 1 (backward Euler) or 3/2 (BDF2).
     fn a0(&self) -> f64 {
@@ -235,12 +239,11 @@ impl FilmSolver {
         let d_theta = 2.0 * PI / nc as f64;
         let dz = g.length_m / nz as f64;
         let d_zeta = dz / g.radius_m;
-        let alpha = problem.viscosity.alpha_per_pa;
         let cells = problem.supply_cells();
         let supply: Vec<f64> = cells
             .iter()
             .map(|s| match s {
-                Some(p) => reduced_pressure(*p, alpha) / p_ref,
+                Some(p) => problem.viscosity.reduced_pressure(*p) / p_ref,
                 None => f64::NAN,
             })
             .collect();
@@ -456,6 +459,20 @@ impl FilmSolver {
             tr.bdf2 = true;
             tr.u_accepted.copy_from_slice(&self.u);
         }
+    }
+
+    /// The transient's old time levels, to return to after a failed attempt at a step that
+    /// accepted intermediate levels (sub-steps).
+    pub fn transient_checkpoint(&self) -> Option<TransientCheckpoint> {
+        self.transient.clone().map(TransientCheckpoint)
+    }
+
+    /// Restores a [`FilmSolver::transient_checkpoint`]: old levels, step length and the
+    /// accepted film as the warm start.
+    pub fn restore_transient(&mut self, checkpoint: &TransientCheckpoint) {
+        self.u.copy_from_slice(&checkpoint.0.u_accepted);
+        self.transient = Some(checkpoint.0.clone());
+        self.tangent_state = None;
     }
 
     /// Returns to steady solves.
@@ -1007,7 +1024,16 @@ impl FilmSolver {
     /// Pressure (Pa) from the universal variable of cell c.
     fn pressure_of(&self, c: usize) -> f64 {
         let q = self.u[c].max(0.0) * self.p_ref;
-        inverse_reduced_pressure(q, self.problem.viscosity.alpha_per_pa)
+        self.problem.viscosity.pressure_of_reduced(q)
+    }
+
+    /// dp/du of a cell (u = q/p_ref): p_ref·η(p)/η(0); 0 where the film is cavitated or fed.
+    pub(crate) fn dp_du(&self, c: usize) -> f64 {
+        if self.u[c] > 0.0 && !self.is_supply[c] {
+            self.p_ref * self.problem.viscosity.pressure_factor(self.pressure_of(c))
+        } else {
+            0.0
+        }
     }
 
     fn outputs(
@@ -1023,7 +1049,8 @@ impl FilmSolver {
         let n = nz * nc;
         let alpha = prob.viscosity.alpha_per_pa;
         let qmax = self.u.iter().cloned().fold(0.0f64, f64::max) * self.p_ref;
-        if alpha * qmax >= 1.0 - 1e-12 {
+        // Only the pure Barus law (no limit) has a largest reduced pressure, 1/α.
+        if prob.viscosity.barus_limit_pa.is_infinite() && alpha * qmax >= 1.0 - 1e-12 {
             return Err(FilmError::PiezoviscousDivergence {
                 alpha_q: alpha * qmax,
             });
@@ -1087,9 +1114,7 @@ impl FilmSolver {
                 }
                 // Shear stress on the journal (paper eq. 24).
                 let cf = self.coefficients.eval(h);
-                // exp(α p) = 1/(1 − α q) for the Barus law (q the reduced pressure).
-                let alpha_q = prob.viscosity.alpha_per_pa * self.u[c].max(0.0) * self.p_ref;
-                let eta_p = prob.viscosity.eta0_pas / (1.0 - alpha_q);
+                let eta_p = prob.viscosity.eta0_pas * prob.viscosity.pressure_factor(p[c]);
                 let tau_c = eta_p * u_surf * cf.shear;
                 let dpdx = (p[jp * nz + k] - p[jm * nz + k]) / (2.0 * g.radius_m * self.d_theta);
                 let tau_p = cf.phi_fp * 0.5 * h.max(0.0) * dpdx;
@@ -1189,7 +1214,6 @@ impl FilmSolver {
         self.tangent_state = Some(*_st);
         let prob = &self.problem;
         let da = g.radius_m * self.d_theta * g.length_m / nz as f64;
-        let alpha = prob.viscosity.alpha_per_pa;
         let sigma = self.surface.sigma_m();
         let mut jac = [[0.0; 4]; 4];
         for j in 0..nc {
@@ -1197,12 +1221,7 @@ impl FilmSolver {
             for k in 0..nz {
                 let c = j * nz + k;
                 let z = self.z_c[k];
-                let dp_du = if self.u[c] > 0.0 && !self.is_supply[c] {
-                    let q = self.u[c] * self.p_ref;
-                    self.p_ref / (1.0 - alpha * q)
-                } else {
-                    0.0
-                };
+                let dp_du = self.dp_du(c);
                 let (_, dpa_dh) = prob.contact.pressure_and_derivative(self.h_cell[c], sigma);
                 let dhc = [-cc, -sc, -z * cc, -z * sc];
                 for s in 0..ncols {
@@ -1301,7 +1320,7 @@ impl FilmSolver {
 }
 
 /// Whether `LUBEOPT_TRACE` asks for traces (read once).
-pub(crate) fn tracing() -> bool {
+pub fn tracing() -> bool {
     static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     *ON.get_or_init(|| std::env::var_os("LUBEOPT_TRACE").is_some())
 }
@@ -1325,24 +1344,6 @@ impl Drop for Trace {
                 t.elapsed().as_secs_f64() * 1e3
             );
         }
-    }
-}
-
-/// Reduced pressure q = (1 − exp(−α p))/α (= p for α = 0).
-pub(crate) fn reduced_pressure(p: f64, alpha: f64) -> f64 {
-    if alpha > 0.0 {
-        -(-alpha * p).exp_m1() / alpha
-    } else {
-        p
-    }
-}
-
-/// Inverse of [`reduced_pressure`]: p = −ln(1 − α q)/α.
-pub(crate) fn inverse_reduced_pressure(q: f64, alpha: f64) -> f64 {
-    if alpha > 0.0 {
-        -(-alpha * q).ln_1p() / alpha
-    } else {
-        q
     }
 }
 

@@ -4,7 +4,7 @@ use std::sync::OnceLock;
 
 use serde::{Deserialize, Serialize};
 
-use super::viscosity::{HTHS_SHEAR_RATE_PER_S, HTHS_TEMPERATURE_C};
+use super::viscosity::{DEFAULT_BARUS_LIMIT_PA, HTHS_SHEAR_RATE_PER_S, HTHS_TEMPERATURE_C};
 use super::{
     check_grade, density_kg_m3, require, validate_material, Cross, FilmViscosity, Grade, OilError,
     ViscosityModel, Vogel,
@@ -74,11 +74,13 @@ impl Oil {
                 eta0_pas,
                 alpha_per_pa: self.alpha_per_pa,
                 cross: None,
+                barus_limit_pa: DEFAULT_BARUS_LIMIT_PA,
             },
             ViscosityModel::TemperaturePressureShear => FilmViscosity {
                 eta0_pas,
                 alpha_per_pa: self.alpha_per_pa,
                 cross: Some(self.cross),
+                barus_limit_pa: DEFAULT_BARUS_LIMIT_PA,
             },
         }
     }

@@ -273,8 +273,16 @@ impl From<ViscosityModel> for &'static str {
     }
 }
 
+/// Pressure above which [`FilmViscosity`] holds the Barus factor constant by default, Pa.
+///
+/// Barus is valid to roughly 100–300 MPa (physics.md §2) and overpredicts beyond; taken
+/// literally it also bounds the reduced pressure q = (1 − e^(−αp))/α by 1/α, so that a film
+/// asked to carry more has no finite pressure. Holding η constant above 200 MPa keeps every
+/// film solvable and stays within Roelands' law (z ≈ 0.6) by a factor < 2 up to 300 MPa.
+pub const DEFAULT_BARUS_LIMIT_PA: f64 = 200e6;
+
 /// What a film solver needs at one (isothermal) temperature:
-/// η(p, γ̇) = eta0·exp(alpha·p)·cross.factor(γ̇).
+/// η(p, γ̇) = eta0·exp(alpha·min(p, barus_limit))·cross.factor(γ̇).
 ///
 /// `alpha_per_pa` is 0 and `cross` is `None` when the [`ViscosityModel`] excludes them.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -285,6 +293,9 @@ pub struct FilmViscosity {
     pub alpha_per_pa: f64,
     /// Shear thinning (`None`: Newtonian).
     pub cross: Option<Cross>,
+    /// Pressure above which the Barus factor is held at exp(α·limit), Pa
+    /// ([`DEFAULT_BARUS_LIMIT_PA`]; `f64::INFINITY` for the pure law, whose films can diverge).
+    pub barus_limit_pa: f64,
 }
 
 impl FilmViscosity {
@@ -294,15 +305,53 @@ impl FilmViscosity {
             eta0_pas: eta_pas,
             alpha_per_pa: 0.0,
             cross: None,
+            barus_limit_pa: DEFAULT_BARUS_LIMIT_PA,
         }
     }
 
     /// η at gauge pressure `p_pa` (Pa) and shear rate `shear_rate_per_s` (1/s), Pa·s.
-    ///
-    /// Barus is valid to roughly 100–300 MPa; above that it overpredicts. No clamping is done
-    /// here: the film solver owns its pressures (and keeps cavitated cells at p = 0).
     pub fn eta_pas(&self, p_pa: f64, shear_rate_per_s: f64) -> f64 {
-        self.eta0_pas * (self.alpha_per_pa * p_pa).exp() * self.shear_factor(shear_rate_per_s)
+        self.eta0_pas * self.pressure_factor(p_pa) * self.shear_factor(shear_rate_per_s)
+    }
+
+    /// The pressure factor η(p)/η(0) = exp(α·min(p, limit)).
+    pub fn pressure_factor(&self, p_pa: f64) -> f64 {
+        (self.alpha_per_pa * p_pa.min(self.barus_limit_pa)).exp()
+    }
+
+    /// Reduced pressure q(p) = ∫₀ᵖ η(0)/η(p') dp', Pa: (1 − e^(−αp))/α up to the limit, then
+    /// linear with slope e^(−α·limit). With it the Reynolds equation is linear in q.
+    pub fn reduced_pressure(&self, p_pa: f64) -> f64 {
+        let a = self.alpha_per_pa;
+        if a <= 0.0 {
+            return p_pa;
+        }
+        let pc = self.barus_limit_pa;
+        if p_pa <= pc {
+            -(-a * p_pa).exp_m1() / a
+        } else {
+            -(-a * pc).exp_m1() / a + (-a * pc).exp() * (p_pa - pc)
+        }
+    }
+
+    /// Inverse of [`FilmViscosity::reduced_pressure`], Pa. With the pure law
+    /// (`barus_limit_pa` infinite) q ≥ 1/α has no pressure and gives +∞ or NaN.
+    pub fn pressure_of_reduced(&self, q_pa: f64) -> f64 {
+        let a = self.alpha_per_pa;
+        if a <= 0.0 {
+            return q_pa;
+        }
+        let pc = self.barus_limit_pa;
+        let qc = if pc.is_finite() {
+            -(-a * pc).exp_m1() / a
+        } else {
+            f64::INFINITY
+        };
+        if q_pa <= qc {
+            -(-a * q_pa).ln_1p() / a
+        } else {
+            pc + (q_pa - qc) * (a * pc).exp()
+        }
     }
 
     /// The shear-thinning factor alone at `shear_rate_per_s` (1/s); 1 without a Cross model.
@@ -496,11 +545,48 @@ mod tests {
     }
 
     #[test]
+    fn limited_barus_reduced_pressure_round_trips_and_is_smooth_at_the_limit() {
+        let fv = FilmViscosity {
+            eta0_pas: 0.01,
+            alpha_per_pa: 1.5e-8,
+            cross: None,
+            barus_limit_pa: 200e6,
+        };
+        // p(q(p)) = p on both branches (1e-12 relative: ln_1p/exp_m1 round-off).
+        for p in [0.0, 1e5, 5e7, 1.99e8, 2e8, 2.01e8, 5e8, 2e9] {
+            let back = fv.pressure_of_reduced(fv.reduced_pressure(p));
+            assert!((back - p).abs() <= 1e-12 * p.max(1.0), "{p} -> {back}");
+        }
+        // dq/dp = η(0)/η(p) (the definition of q), continuous at the limit: central
+        // differences with a 1 Pa step on either side (error ~1e-9 relative).
+        let dq = |p: f64| (fv.reduced_pressure(p + 1.0) - fv.reduced_pressure(p - 1.0)) / 2.0;
+        for p in [1e8, 1.999e8, 2.001e8, 4e8] {
+            let want = 1.0 / fv.pressure_factor(p);
+            assert!(
+                (dq(p) - want).abs() < 1e-6 * want,
+                "{p}: {} vs {want}",
+                dq(p)
+            );
+        }
+        // Above the limit q grows without bound: no finite q is out of range.
+        assert!(fv.reduced_pressure(1e10) > 1.0 / fv.alpha_per_pa);
+        // The pure law: 1/α is the largest reduced pressure.
+        let pure = FilmViscosity {
+            barus_limit_pa: f64::INFINITY,
+            ..fv
+        };
+        assert!(!pure
+            .pressure_of_reduced(1.0 / pure.alpha_per_pa)
+            .is_finite());
+    }
+
+    #[test]
     fn barus_and_film_viscosity() {
         let fv = FilmViscosity {
             eta0_pas: 0.01,
             alpha_per_pa: 1.5e-8,
             cross: Some(CROSS),
+            barus_limit_pa: DEFAULT_BARUS_LIMIT_PA,
         };
         // p = 0, γ̇ = 0: exactly eta0 (exp(0) = 1, factor 1).
         assert_eq!(fv.eta_pas(0.0, 0.0), 0.01);

@@ -8,7 +8,9 @@
 //! ([`DesignOverrides`]).
 
 pub mod design;
+pub mod report;
 pub mod run;
+pub mod thermal;
 pub mod write;
 
 use crate::engine::{Engine, PressureTrace, SyntheticPressure};
@@ -250,12 +252,33 @@ pub struct Study {
     /// Operating conditions (at least one).
     #[serde(rename = "condition")]
     pub conditions: Vec<Condition>,
+    /// Film temperature model (`given` rises, or a heat balance).
+    #[serde(default)]
+    pub thermal: thermal::ThermalSpec,
+    /// Published figures to compare with (`summary.csv`, `report.md`).
+    #[serde(default)]
+    pub reference: Option<Reference>,
     /// Design optimization (`lubeopt optimize`).
     #[serde(default)]
     pub optimize: Option<design::OptimizeSpec>,
     /// Where the file was read from (for relative paths and messages).
     #[serde(skip)]
     pub origin: PathBuf,
+}
+
+/// Published results a study is compared with: the hydraulic friction reduction of one case
+/// against the study's first (reference) case, per condition and endurance-weighted.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Reference {
+    /// Where the figures come from.
+    pub source: String,
+    /// The case whose reduction against the first case the source reports.
+    pub case: String,
+    /// Hydraulic friction reduction per condition name, %.
+    pub hydraulic_reduction_pct: std::collections::BTreeMap<String, f64>,
+    /// Endurance-weighted hydraulic friction reduction, %.
+    pub weighted_hydraulic_reduction_pct: Option<f64>,
 }
 
 /// Design changes applied on top of a study (what the optimizer varies), SI.
@@ -326,6 +349,28 @@ impl Study {
 
     /// Checks every field's range (the message names the file, the field and the range).
     pub fn validate(&self) -> Result<(), StudyError> {
+        self.thermal.validate(|f, v, a| self.invalid(f, v, a))?;
+        if let Some(r) = &self.reference {
+            if !self.cases.iter().any(|c| c.name == r.case) {
+                return Err(self.invalid("reference.case", &r.case, "the name of a [[case]]"));
+            }
+            for (name, v) in &r.hydraulic_reduction_pct {
+                if !self.conditions.iter().any(|c| &c.name == name) {
+                    return Err(self.invalid(
+                        format!("reference.hydraulic_reduction_pct.{name}"),
+                        name,
+                        "the name of a [[condition]]",
+                    ));
+                }
+                self.check(
+                    &format!("reference.hydraulic_reduction_pct.{name}"),
+                    *v,
+                    -100.0,
+                    100.0,
+                    "-100 to 100 %",
+                )?;
+            }
+        }
         let e = &self.engine;
         self.check("engine.bore_mm", e.bore_mm, 20.0, 1000.0, "20 to 1000 mm")?;
         self.check(
@@ -656,7 +701,8 @@ impl Study {
             .unwrap_or_else(|| database().get(&case.oil).expect("validated").clone())
     }
 
-    /// The film problem of main bearing `bearing` (1-based) at a condition and oil case.
+    /// The film problem of main bearing `bearing` (1-based) at a condition and oil case, with
+    /// the film at the condition's given temperature (supply + `temperature_rise_c`).
     pub fn bearing_problem(
         &self,
         bearing: usize,
@@ -664,6 +710,20 @@ impl Study {
         case: &OilCase,
         design: &DesignOverrides,
         grid: Grid,
+    ) -> FilmProblem {
+        let t = condition.oil_temperature_c + condition.temperature_rise_c;
+        self.bearing_problem_at(bearing, condition, case, design, grid, t)
+    }
+
+    /// [`Study::bearing_problem`] with the film at `film_temperature_c` (°C).
+    pub fn bearing_problem_at(
+        &self,
+        bearing: usize,
+        condition: &Condition,
+        case: &OilCase,
+        design: &DesignOverrides,
+        grid: Grid,
+        film_temperature_c: f64,
     ) -> FilmProblem {
         let b = &self.main_bearings;
         let o = b.overrides.iter().find(|o| o.bearing == bearing);
@@ -694,8 +754,9 @@ impl Study {
             },
         };
         let model: ViscosityModel = case.viscosity_model.parse().expect("validated");
-        let t = condition.oil_temperature_c + condition.temperature_rise_c;
-        let viscosity: FilmViscosity = self.oil(case, design).film_viscosity(model, t);
+        let viscosity: FilmViscosity = self
+            .oil(case, design)
+            .film_viscosity(model, film_temperature_c);
         let asperity = if b.asperity_model == "paper_fit" {
             AsperityModel::PaperFit
         } else {

@@ -5,8 +5,13 @@
 //! neighbouring main bearings, the paper's simple-beam check). The coupled flexible-crankshaft
 //! model is not wired in yet and is refused with a clear message. Counterweights are
 //! neglected (as in `engine/`), the bearings are aligned (no journal tilt), the housing is
-//! rigid and the film isothermal at supply temperature + the condition's rise.
+//! rigid and each film isothermal at its temperature: supply + the condition's given rise, or
+//! the rise of a global heat balance per bearing (`[thermal]`, see [`super::thermal`]),
+//! iterated on the balance grid before the bearing's run at the study's numerics.
 
+use super::thermal::{
+    solve_heat_balance, BalancePoint, HeatBalance, HeatBalanceError, ThermalModel,
+};
 use super::{Condition, DesignOverrides, LoadModel, OilCase, Study, StudyError};
 use crate::cycle::{run_cycles, CycleError, CycleResult, CycleSettings, LoadDiagram};
 use crate::engine::determinate_bearing_loads;
@@ -64,6 +69,19 @@ pub enum RunError {
         #[source]
         source: CycleError,
     },
+    /// A bearing's heat balance has no answer.
+    #[error("main bearing {bearing} at {condition} ({case}): {source}")]
+    Thermal {
+        /// Bearing number (1-based).
+        bearing: usize,
+        /// Condition name.
+        condition: String,
+        /// Oil case name.
+        case: String,
+        /// What failed.
+        #[source]
+        source: HeatBalanceError<CycleError>,
+    },
 }
 
 /// One main bearing's run.
@@ -77,6 +95,10 @@ pub struct BearingRun {
     pub cycle: CycleResult,
     /// Radial clearance, m (for orbits in clearance units).
     pub clearance_m: f64,
+    /// Effective film temperature, °C.
+    pub film_temperature_c: f64,
+    /// The heat balance that set it (`None`: the condition's given rise).
+    pub heat_balance: Option<HeatBalance>,
 }
 
 /// One operating condition with one oil case.
@@ -90,7 +112,9 @@ pub struct ConditionRun {
     pub speed_rpm: f64,
     /// Endurance-cycle share, %.
     pub time_share_pct: f64,
-    /// Effective film temperature, °C.
+    /// Oil supply temperature, °C.
+    pub supply_temperature_c: f64,
+    /// Effective film temperature, mean over the bearings, °C.
     pub film_temperature_c: f64,
     /// Per bearing, MB1 first.
     pub bearings: Vec<BearingRun>,
@@ -195,6 +219,21 @@ pub fn run_condition(
         periodicity_tolerance: settings.periodicity,
         ..Default::default()
     };
+    let thermal = &study.thermal;
+    let balance_pattern = match thermal.model {
+        ThermalModel::Given => None,
+        ThermalModel::HeatBalance => Some(Arc::new(
+            FilmPattern::new(thermal.balance_grid())
+                .map_err(|e| RunError::NotAvailable(format!("thermal.grid: {e}")))?,
+        )),
+    };
+    let balance_settings = CycleSettings {
+        step_deg: thermal.step_deg,
+        max_cycles: thermal.max_cycles,
+        periodicity_tolerance: settings.periodicity,
+        ..Default::default()
+    };
+    let given_c = condition.oil_temperature_c + condition.temperature_rise_c;
     let bearings: Vec<BearingRun> = loads
         .into_par_iter()
         .enumerate()
@@ -206,12 +245,62 @@ pub fn run_condition(
                 case: case.name.clone(),
                 source,
             };
-            let problem = study.bearing_problem(bearing, condition, case, design, settings.grid);
-            let clearance_m = problem.geometry.clearance_m;
             let film_settings = FilmSettings {
                 keep_fields: false,
                 ..Default::default()
             };
+            // The film temperature: given, or the heat balance on the balance grid.
+            let heat_balance = match &balance_pattern {
+                None => None,
+                Some(bp) => {
+                    let oil = study.oil(case, design);
+                    let hb = solve_heat_balance(
+                        condition.oil_temperature_c,
+                        condition.temperature_rise_c,
+                        thermal,
+                        |t| {
+                            let problem = study.bearing_problem_at(
+                                bearing,
+                                condition,
+                                case,
+                                design,
+                                thermal.balance_grid(),
+                                t,
+                            );
+                            let mut solver = FilmSolver::new(problem, bp.clone(), film_settings)
+                                .map_err(|e| CycleError::Film {
+                                    crank_deg: 0.0,
+                                    cycle: 0,
+                                    source: e,
+                                })?;
+                            let r = run_cycles(&mut solver, &load, balance_settings, |_| {})?;
+                            Ok(BalancePoint {
+                                power_w: r.summary.mean_hydraulic_power_w
+                                    + r.summary.mean_asperity_power_w,
+                                flow_m3_s: r.summary.mean_edge_flow_m3_s,
+                                density_kg_m3: oil.density_kg_m3(t),
+                            })
+                        },
+                    )
+                    .map_err(|source| RunError::Thermal {
+                        bearing,
+                        condition: condition.name.clone(),
+                        case: case.name.clone(),
+                        source,
+                    })?;
+                    Some(hb)
+                }
+            };
+            let film_temperature_c = heat_balance.map_or(given_c, |h| h.film_temperature_c);
+            let problem = study.bearing_problem_at(
+                bearing,
+                condition,
+                case,
+                design,
+                settings.grid,
+                film_temperature_c,
+            );
+            let clearance_m = problem.geometry.clearance_m;
             let mut solver =
                 FilmSolver::new(problem, pattern.clone(), film_settings).map_err(|e| {
                     fail(CycleError::Film {
@@ -227,6 +316,8 @@ pub fn run_condition(
                 load,
                 cycle,
                 clearance_m,
+                film_temperature_c,
+                heat_balance,
             })
         })
         .collect::<Result<_, RunError>>()?;
@@ -236,7 +327,9 @@ pub fn run_condition(
         case: case.name.clone(),
         speed_rpm: condition.speed_rpm,
         time_share_pct: condition.time_share_pct,
-        film_temperature_c: condition.oil_temperature_c + condition.temperature_rise_c,
+        supply_temperature_c: condition.oil_temperature_c,
+        film_temperature_c: bearings.iter().map(|b| b.film_temperature_c).sum::<f64>()
+            / bearings.len().max(1) as f64,
         bearings,
         wall_s: start.elapsed().as_secs_f64(),
     })

@@ -39,6 +39,12 @@ pub struct BearingRow {
     pub periodicity_residual: f64,
     /// Cycle mass-balance error.
     pub mass_balance_error: f64,
+    /// Effective film temperature, °C.
+    pub film_temperature_c: f64,
+    /// Film temperature over the supply, K.
+    pub temperature_rise_k: f64,
+    /// Cycle-mean oil flow through the bearing edges, l/min.
+    pub edge_flow_lpm: f64,
 }
 
 /// Rows of `bearings.csv` for one condition run.
@@ -68,6 +74,9 @@ pub fn bearing_rows(run: &ConditionRun) -> Vec<BearingRow> {
                 periodic: b.cycle.periodic,
                 periodicity_residual: s.periodicity_residual,
                 mass_balance_error: s.mass_balance_error,
+                film_temperature_c: b.film_temperature_c,
+                temperature_rise_k: b.film_temperature_c - run.supply_temperature_c,
+                edge_flow_lpm: s.mean_edge_flow_m3_s * 6e4,
             }
         })
         .collect()

@@ -258,7 +258,6 @@ impl FilmSolver {
         let (nz, nc) = (self.problem.grid.n_axial, self.problem.grid.n_circ);
         let n = nz * nc;
         let da = g.radius_m * self.d_theta * g.length_m / nz as f64;
-        let alpha = self.problem.viscosity.alpha_per_pa;
         let sigma = self.surface.sigma_m();
         let mut fa = [0.0; 2];
         let mut k = [[0.0; 2]; 2];
@@ -266,11 +265,7 @@ impl FilmSolver {
             let (cc, sc) = (self.cos_c[j], self.sin_c[j]);
             for kk in 0..nz {
                 let cell = j * nz + kk;
-                let dp_du = if self.u[cell] > 0.0 && !self.is_supply[cell] {
-                    self.p_ref / (1.0 - alpha * self.u[cell] * self.p_ref)
-                } else {
-                    0.0
-                };
+                let dp_du = self.dp_du(cell);
                 let dpa_dh = if sigma > 0.0 {
                     self.problem
                         .contact

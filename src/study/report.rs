@@ -1,0 +1,428 @@
+//! The study report of an all-conditions run: `summary.csv` (the study's published reference
+//! side by side with lubeopt's figures) and `report.md` (what matches, what differs and why,
+//! and the model's limits). Every statement about the results is computed from the runs; the
+//! only fixed text is about the model.
+
+use super::run::{mean_contact_ratio, ConditionRun, RunSettings};
+use super::thermal::ThermalModel;
+use super::write::endurance_of;
+use super::Study;
+use crate::output::{OutputError, StagedOutput};
+use std::fmt::Write as _;
+
+/// One row of `summary.csv`: the reduction of hydraulic friction of `case` against the study's
+/// first case at one condition (or `weighted` over the endurance cycle).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct SummaryRow {
+    /// Condition name, or `weighted`.
+    pub condition: String,
+    /// Engine speed, rpm (NaN for the weighted row).
+    pub speed_rpm: f64,
+    /// Endurance-cycle share, % (100 for the weighted row).
+    pub time_share_pct: f64,
+    /// The compared case.
+    pub case: String,
+    /// The reference's reduction, % (NaN where the reference gives none).
+    pub reference_hydraulic_reduction_pct: f64,
+    /// lubeopt's reduction, %.
+    pub hydraulic_reduction_pct: f64,
+    /// lubeopt − reference, percentage points.
+    pub difference_pct_points: f64,
+}
+
+fn reduction(runs: &[ConditionRun], cond: &str, case: &str, base: &str) -> f64 {
+    let find = |c: &str| runs.iter().find(|r| r.condition == cond && r.case == c);
+    match (find(case), find(base)) {
+        (Some(r), Some(b)) => 100.0 * (1.0 - r.hydraulic_power_w() / b.hydraulic_power_w()),
+        _ => f64::NAN,
+    }
+}
+
+/// Rows of `summary.csv`, for every case after the first.
+pub fn summary_rows(study: &Study, runs: &[ConditionRun]) -> Vec<SummaryRow> {
+    let base = &study.cases[0].name;
+    let mut rows = Vec::new();
+    for case in study.cases.iter().skip(1).map(|c| &c.name) {
+        let refd = study.reference.as_ref().filter(|r| &r.case == case);
+        for c in &study.conditions {
+            if !runs.iter().any(|r| r.condition == c.name) {
+                continue;
+            }
+            let ours = reduction(runs, &c.name, case, base);
+            let theirs = refd
+                .and_then(|r| r.hydraulic_reduction_pct.get(&c.name).copied())
+                .unwrap_or(f64::NAN);
+            rows.push(SummaryRow {
+                condition: c.name.clone(),
+                speed_rpm: c.speed_rpm,
+                time_share_pct: c.time_share_pct,
+                case: case.clone(),
+                reference_hydraulic_reduction_pct: theirs,
+                hydraulic_reduction_pct: ours,
+                difference_pct_points: ours - theirs,
+            });
+        }
+        let (e, b) = (endurance_of(runs, case), endurance_of(runs, base));
+        let ours = 100.0 * (1.0 - e.hydraulic_power_w / b.hydraulic_power_w);
+        let theirs = refd
+            .and_then(|r| r.weighted_hydraulic_reduction_pct)
+            .unwrap_or(f64::NAN);
+        rows.push(SummaryRow {
+            condition: "weighted".into(),
+            speed_rpm: f64::NAN,
+            time_share_pct: 100.0,
+            case: case.clone(),
+            reference_hydraulic_reduction_pct: theirs,
+            hydraulic_reduction_pct: ours,
+            difference_pct_points: ours - theirs,
+        });
+    }
+    rows
+}
+
+fn pct(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.1}")
+    } else {
+        "–".into()
+    }
+}
+
+/// Per-bearing minimum films of a case at a condition, µm (MB1 first).
+fn films(runs: &[ConditionRun], cond: &str, case: &str) -> Option<Vec<f64>> {
+    runs.iter()
+        .find(|r| r.condition == cond && r.case == case)
+        .map(|r| {
+            r.bearings
+                .iter()
+                .map(|b| b.cycle.summary.min_h_min_m * 1e6)
+                .collect()
+        })
+}
+
+/// Writes `summary.csv` and `report.md`.
+pub fn write_report(
+    stage: &mut StagedOutput,
+    study: &Study,
+    runs: &[ConditionRun],
+    settings: RunSettings,
+    wall_s: f64,
+) -> Result<(), OutputError> {
+    let rows = summary_rows(study, runs);
+    stage.write_csv("summary.csv", &rows)?;
+    let base = &study.cases[0].name;
+    let cases: Vec<&String> = study.cases.iter().map(|c| &c.name).collect();
+    let conds: Vec<_> = study
+        .conditions
+        .iter()
+        .filter(|c| runs.iter().any(|r| r.condition == c.name))
+        .collect();
+    let mut md = String::new();
+    let w = &mut md;
+    let _ = writeln!(w, "# {}: results\n", study.name);
+    if !study.description.is_empty() {
+        let _ = writeln!(w, "{}\n", study.description);
+    }
+    let th = &study.thermal;
+    let thermal = match th.model {
+        ThermalModel::Given => {
+            "film isothermal at supply temperature + each condition's given rise".to_string()
+        }
+        ThermalModel::HeatBalance => format!(
+            "film temperature per bearing from a global heat balance ({:.0} % of the friction heat to the surroundings, effective temperature = supply + {:.2} × outlet rise, c_p {:.0} J/(kg·K), iterated to {} K on a {} grid at {}° steps)",
+            100.0 * th.share_to_surroundings,
+            th.effective_rise_fraction,
+            th.oil_heat_capacity_j_kgk,
+            th.tolerance_k,
+            th.grid,
+            th.step_deg
+        ),
+    };
+    let _ = writeln!(
+        w,
+        "Run: {} conditions × {} oil cases × {} main bearings; grid {}×{}, {}° crank-angle steps, up to {} cycles to periodicity ({} of clearance); {} loads; {thermal}. Wall time {:.0} s.\n",
+        conds.len(),
+        cases.len(),
+        runs.first().map_or(0, |r| r.bearings.len()),
+        settings.grid.n_axial,
+        settings.grid.n_circ,
+        settings.step_deg,
+        settings.max_cycles,
+        settings.periodicity,
+        match study.numerics.load_model {
+            super::LoadModel::Determinate => "statically determinate",
+            super::LoadModel::Coupled => "coupled",
+        },
+        wall_s
+    );
+    let not_periodic: Vec<String> = runs
+        .iter()
+        .flat_map(|r| {
+            r.bearings
+                .iter()
+                .filter(|b| !b.cycle.periodic)
+                .map(move |b| format!("MB{} {} {}", b.bearing, r.condition, r.case))
+        })
+        .collect();
+    if !not_periodic.is_empty() {
+        let _ = writeln!(
+            w,
+            "**Not periodic within the cycle limit** (results are of the last cycle): {}.\n",
+            not_periodic.join(", ")
+        );
+    }
+
+    let _ = writeln!(w, "## Endurance-weighted figures\n");
+    let _ = writeln!(
+        w,
+        "| case | hydraulic W | asperity W | total W | hydraulic reduction % | worst h_min µm | max p_max MPa | asperity energy kJ/h |\n|---|---|---|---|---|---|---|---|"
+    );
+    let eb = endurance_of(runs, base);
+    for c in &cases {
+        let e = endurance_of(runs, c);
+        let _ = writeln!(
+            w,
+            "| {c} | {:.1} | {:.4} | {:.1} | {} | {:.3} | {:.1} | {:.4} |",
+            e.hydraulic_power_w,
+            e.asperity_power_w,
+            e.friction_power_w,
+            pct(100.0 * (1.0 - e.hydraulic_power_w / eb.hydraulic_power_w)),
+            e.min_h_min_m * 1e6,
+            e.max_p_max_pa * 1e-6,
+            e.asperity_energy_j_per_h * 1e-3
+        );
+    }
+
+    let _ = writeln!(w, "\n## Hydraulic friction reduction against `{base}`\n");
+    if let Some(r) = &study.reference {
+        let _ = writeln!(w, "Reference: {} (case `{}`).\n", r.source, r.case);
+    }
+    let mut head = "| condition | share % |".to_string();
+    let mut line = "|---|---|".to_string();
+    if let Some(r) = &study.reference {
+        let _ = write!(head, " reference ({}) |", r.case);
+        line.push_str("---|");
+    }
+    for c in cases.iter().skip(1) {
+        let _ = write!(head, " {c} |");
+        line.push_str("---|");
+    }
+    let _ = writeln!(w, "{head}\n{line}");
+    for c in &conds {
+        let mut l = format!("| {} | {:.2} |", c.name, c.time_share_pct);
+        if let Some(r) = &study.reference {
+            let _ = write!(
+                l,
+                " {} |",
+                pct(r
+                    .hydraulic_reduction_pct
+                    .get(&c.name)
+                    .copied()
+                    .unwrap_or(f64::NAN))
+            );
+        }
+        for case in cases.iter().skip(1) {
+            let _ = write!(l, " {} |", pct(reduction(runs, &c.name, case, base)));
+        }
+        let _ = writeln!(w, "{l}");
+    }
+    let mut l = "| weighted | 100 |".to_string();
+    if let Some(r) = &study.reference {
+        let _ = write!(
+            l,
+            " {} |",
+            pct(r.weighted_hydraulic_reduction_pct.unwrap_or(f64::NAN))
+        );
+    }
+    for case in cases.iter().skip(1) {
+        let e = endurance_of(runs, case);
+        let _ = write!(
+            l,
+            " {} |",
+            pct(100.0 * (1.0 - e.hydraulic_power_w / eb.hydraulic_power_w))
+        );
+    }
+    let _ = writeln!(w, "{l}\n");
+    for case in cases.iter().skip(1) {
+        let red: Vec<f64> = conds
+            .iter()
+            .map(|c| reduction(runs, &c.name, case, base))
+            .collect();
+        let rising = red.windows(2).all(|p| p[1] >= p[0]);
+        let first_last = (red.first().copied(), red.last().copied());
+        if let (Some(a), Some(b)) = first_last {
+            let _ = writeln!(
+                w,
+                "- `{case}`: reduction {} with speed ({} % at the first condition, {} % at the last).",
+                if rising {
+                    "grows monotonically"
+                } else if b > a {
+                    "grows overall but not monotonically"
+                } else {
+                    "does not grow"
+                },
+                pct(a),
+                pct(b)
+            );
+        }
+        if let Some(r) = study.reference.as_ref().filter(|r| &r.case == *case) {
+            let diffs: Vec<f64> = conds
+                .iter()
+                .filter_map(|c| {
+                    r.hydraulic_reduction_pct
+                        .get(&c.name)
+                        .map(|v| reduction(runs, &c.name, case, base) - v)
+                })
+                .collect();
+            if !diffs.is_empty() {
+                let mean = diffs.iter().sum::<f64>() / diffs.len() as f64;
+                let _ = writeln!(
+                    w,
+                    "- `{case}` against the reference: mean difference {mean:+.1} percentage points, largest {:+.1}.",
+                    diffs.iter().cloned().fold(0.0f64, |a, b| if b.abs() > a.abs() { b } else { a })
+                );
+            }
+        }
+    }
+
+    let _ = writeln!(w, "\n## Asperity friction and minimum film\n");
+    let _ = writeln!(
+        w,
+        "| condition | case | asperity W | ratio to `{base}` | min h_min µm (bearing) | mean contact ratio (worst bearing) |\n|---|---|---|---|---|---|"
+    );
+    for c in &conds {
+        let b = runs
+            .iter()
+            .find(|r| r.condition == c.name && &r.case == base);
+        for case in &cases {
+            if let Some(r) = runs
+                .iter()
+                .find(|r| r.condition == c.name && &r.case == *case)
+            {
+                let (h, hb) = r.min_h_min();
+                let cr = r
+                    .bearings
+                    .iter()
+                    .map(|b| (mean_contact_ratio(&b.cycle), b.bearing))
+                    .fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a });
+                let ratio = b.map_or(f64::NAN, |b| {
+                    if b.asperity_power_w() > 0.0 {
+                        r.asperity_power_w() / b.asperity_power_w()
+                    } else {
+                        f64::NAN
+                    }
+                });
+                let _ = writeln!(
+                    w,
+                    "| {} | {case} | {:.3e} | {} | {:.3} (MB{hb}) | {:.2e} (MB{}) |",
+                    c.name,
+                    r.asperity_power_w(),
+                    if ratio.is_finite() {
+                        format!("{ratio:.3e}")
+                    } else {
+                        "–".into()
+                    },
+                    h * 1e6,
+                    cr.0,
+                    cr.1
+                );
+            }
+        }
+    }
+    let _ = writeln!(w);
+    for case in cases.iter().skip(1) {
+        let (mut lower, mut total) = (0, 0);
+        for c in &conds {
+            if let (Some(a), Some(b)) = (films(runs, &c.name, case), films(runs, &c.name, base)) {
+                for (x, y) in a.iter().zip(&b) {
+                    total += 1;
+                    if x < y {
+                        lower += 1;
+                    }
+                }
+            }
+        }
+        let _ = writeln!(
+            w,
+            "- `{case}` has a lower minimum film than `{base}` at {lower} of {total} bearing-conditions."
+        );
+    }
+    // Pressure–viscosity and shear thinning: cases with the same oil and a richer model.
+    for (i, a) in study.cases.iter().enumerate() {
+        for b in study.cases.iter().skip(i + 1) {
+            if a.oil == b.oil && a.viscosity_model != b.viscosity_model {
+                let (mut ge, mut total) = (0, 0);
+                for c in &conds {
+                    if let (Some(x), Some(y)) =
+                        (films(runs, &c.name, &b.name), films(runs, &c.name, &a.name))
+                    {
+                        for (p, q) in x.iter().zip(&y) {
+                            total += 1;
+                            if p >= q {
+                                ge += 1;
+                            }
+                        }
+                    }
+                }
+                let _ = writeln!(
+                    w,
+                    "- `{}` (η model `{}`) has a minimum film ≥ `{}` (η model `{}`) at {ge} of {total} bearing-conditions.",
+                    b.name, b.viscosity_model, a.name, a.viscosity_model
+                );
+            }
+        }
+    }
+
+    let _ = writeln!(w, "\n## Film temperatures\n");
+    let _ = writeln!(
+        w,
+        "| condition | supply °C | given rise K | {} |\n|---|---|---|{}",
+        cases
+            .iter()
+            .map(|c| format!("{c}: film °C (min–max over bearings)"))
+            .collect::<Vec<_>>()
+            .join(" | "),
+        "---|".repeat(cases.len())
+    );
+    for c in &conds {
+        let mut l = format!(
+            "| {} | {:.1} | {:.1} |",
+            c.name, c.oil_temperature_c, c.temperature_rise_c
+        );
+        for case in &cases {
+            match runs
+                .iter()
+                .find(|r| r.condition == c.name && &r.case == *case)
+            {
+                Some(r) => {
+                    let (lo, hi) = r
+                        .bearings
+                        .iter()
+                        .fold((f64::INFINITY, f64::NEG_INFINITY), |a, b| {
+                            (a.0.min(b.film_temperature_c), a.1.max(b.film_temperature_c))
+                        });
+                    let _ = write!(l, " {:.1} ({lo:.1}–{hi:.1}) |", r.film_temperature_c);
+                }
+                None => l.push_str(" – |"),
+            }
+        }
+        let _ = writeln!(w, "{l}");
+    }
+
+    let _ = writeln!(
+        w,
+        "\n## What the model does not do\n\n\
+- Engine and bearing data are representative (physics.md §7), not the paper's unpublished ones; absolute powers and films differ accordingly, and the comparison is between oils on one engine.\n\
+- {} The thrust bearing beside MB6 is only flagged (axial loads neglected), so the paper's finding that MB6 is worst cannot appear; bearings that share a load split (MB2/3/5/6 with the determinate model) show identical results.\n\
+- Journals stay aligned (no tilt or moment balance); housing and shells are rigid (no elastic deformation); counterweights are neglected.\n\
+- One lumped film temperature per bearing and condition (no temperature field); Barus pressure–viscosity is held constant above {:.0} MPa.\n\
+- Asperity contact: Greenwood–Tripp with the study's roughness; no wear or running-in of the surfaces.\n\n\
+Plots: `friction.svg` and `asperity_friction.svg` (paper Fig. 11), `h_min_by_bearing.svg` (Fig. 12), `contact_ratio.svg` (Fig. 13). Tables: `conditions.csv`, `bearings.csv`, `endurance.csv`, `summary.csv`.",
+        match study.numerics.load_model {
+            super::LoadModel::Determinate => "Loads are statically determinate (each throw's force split between its two neighbouring main bearings); the flexible crankshaft is not yet coupled to the films.",
+            super::LoadModel::Coupled => "Loads come from the coupled crankshaft.",
+        },
+        crate::oil::DEFAULT_BARUS_LIMIT_PA * 1e-6
+    );
+    stage.write("report.md", &md)
+}
