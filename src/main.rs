@@ -42,6 +42,49 @@ enum Command {
     /// space; without a study file the embedded `default` study): evaluations.csv (resumable
     /// archive), pareto.csv, pareto.svg and report.md under results/<study>/.
     Optimize(OptimizeArgs),
+    /// Trade-off sweep of a study's `[sweep]` design of experiments (full factorial or Latin
+    /// hypercube over `[optimize]` variables; without a study file the embedded `default`
+    /// study) at the exploration fidelity, designs in parallel, through a resumable archive:
+    /// evaluations.csv, or evaluations.shard-K-of-N.csv with --shard K/N. Unsharded, it also
+    /// writes sweep.csv (one row per design) and sweep_maps.svg (friction power and worst-case
+    /// h_min over the two map variables, feasible region outlined) under results/<study>/sweep/.
+    /// After `lubeopt merge DIR`, `lubeopt sweep STUDY --out DIR` writes them from the merged
+    /// archive without simulating anything again.
+    Sweep(SweepArgs),
+    /// Merges the shard archives of a sweep folder: every evaluations.shard-K-of-N.csv in DIR
+    /// (and an existing DIR/evaluations.csv, kept first) into DIR/evaluations.csv, written
+    /// atomically; reports duplicate and conflicting rows and missing shards.
+    Merge(MergeArgs),
+}
+
+#[derive(clap::Args)]
+struct SweepArgs {
+    /// Study file with [optimize] and [sweep] sections; the embedded default study when absent.
+    study: Option<std::path::PathBuf>,
+    /// Run only shard K of N (1 <= K <= N) of the designs (design i belongs to shard
+    /// i mod N + 1), archived in evaluations.shard-K-of-N.csv; merge the shards with
+    /// `lubeopt merge DIR`.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<lubeopt::study::sweep::Shard>,
+    /// Output folder (default results/<study>/sweep/).
+    #[arg(long)]
+    out: Option<std::path::PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Most designs to simulate in this run (the others wait for the next run).
+    #[arg(long)]
+    max_evaluations: Option<usize>,
+    /// Seed of the Latin hypercube (overrides the study's; no effect on a full factorial).
+    #[arg(long)]
+    seed: Option<u64>,
+}
+
+#[derive(clap::Args)]
+struct MergeArgs {
+    /// Sweep folder holding evaluations.shard-K-of-N.csv files (copied together from the
+    /// machines that ran them); the result is DIR/evaluations.csv.
+    dir: std::path::PathBuf,
 }
 
 #[derive(clap::Args)]
@@ -257,6 +300,8 @@ fn main() -> ExitCode {
         Command::Loads(args) => loads(&args),
         Command::Run(args) => run_study(&args),
         Command::Optimize(args) => optimize_study(&args),
+        Command::Sweep(args) => sweep_study(&args),
+        Command::Merge(args) => merge_archives(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -1071,28 +1116,18 @@ fn optimize_study(a: &OptimizeArgs) -> Result<()> {
     use lubeopt::optimize::nsga2::{nsga2_with_observer, Nsga2Settings};
     use lubeopt::optimize::pareto::non_dominated;
     use lubeopt::output::{line_plot, Series, StagedOutput};
-    use lubeopt::study::design::{variable_columns, ParetoRow, StudyProblem, MARGINS, OBJECTIVES};
-    use lubeopt::study::run::RunSettings;
-    use lubeopt::study::{default_optimization_study, Study};
-    let study = match &a.study {
-        Some(p) => Study::load(p).map_err(|e| bad(e.to_string()))?,
-        None => Study::parse(
-            &default_optimization_study(),
-            std::path::Path::new("studies/default-engine.toml + default-optimize.toml (embedded)"),
-        )
-        .map_err(|e| bad(e.to_string()))?,
+    use lubeopt::study::design::{
+        load_optimization_study, variable_columns, ParetoRow, StudyProblem, MARGINS, OBJECTIVES,
     };
+    use lubeopt::study::run::RunSettings;
+    let study = load_optimization_study(a.study.as_deref()).map_err(|e| bad(e.to_string()))?;
     let spec = study.optimize.clone().ok_or_else(|| {
         bad(format!(
             "{}: no [optimize] section (design variables, limits)",
             study.origin.display()
         ))
     })?;
-    if let Some(t) = a.threads {
-        if !(1..=256).contains(&t) {
-            return Err(bad(format!("--threads = {t}: allowed 1 to 256")));
-        }
-    }
+    let pool = thread_pool(a.threads)?;
     let out = a
         .out
         .clone()
@@ -1122,16 +1157,7 @@ fn optimize_study(a: &OptimizeArgs) -> Result<()> {
     let planned = a
         .max_evaluations
         .unwrap_or(spec.population * (spec.generations + 1));
-    let bar = indicatif::ProgressBar::new(planned as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} evaluations {pos}/{len} {bar:30} {msg} elapsed {elapsed} left ≈ {eta}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.threads.unwrap_or(0))
-        .build()?;
+    let bar = evaluation_bar(planned as u64);
     let start = std::time::Instant::now();
     let result = pool
         .install(|| {
@@ -1291,5 +1317,145 @@ fn optimize_study(a: &OptimizeArgs) -> Result<()> {
         );
     }
     let _ = result;
+    Ok(())
+}
+
+/// A thread pool of `threads` workers (all cores when `None`); exit code 2 outside 1 to 256.
+fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
+    if let Some(t) = threads {
+        if !(1..=256).contains(&t) {
+            return Err(bad(format!("--threads = {t}: allowed 1 to 256")));
+        }
+    }
+    Ok(rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()?)
+}
+
+/// The progress bar of design evaluations (the message carries the feasible count).
+fn evaluation_bar(len: u64) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(len);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} evaluations {pos}/{len} {bar:30} {msg} elapsed {elapsed} left ≈ {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar
+}
+
+fn sweep_error(e: lubeopt::study::sweep::SweepError) -> anyhow::Error {
+    if e.is_input() {
+        bad(e.to_string())
+    } else {
+        anyhow::anyhow!(e)
+    }
+}
+
+fn sweep_study(a: &SweepArgs) -> Result<()> {
+    use lubeopt::study::design::load_optimization_study;
+    use lubeopt::study::sweep;
+    let study = load_optimization_study(a.study.as_deref()).map_err(|e| bad(e.to_string()))?;
+    let plan = sweep::plan(&study, a.seed).map_err(|e| bad(e.to_string()))?;
+    let pool = thread_pool(a.threads)?;
+    let out = a.out.clone().unwrap_or_else(|| sweep::default_dir(&study));
+    if a.shard.is_none() && !out.join(sweep::ARCHIVE).exists() {
+        let shards = std::fs::read_dir(&out).into_iter().flatten().flatten();
+        if shards
+            .into_iter()
+            .any(|e| sweep::Shard::of_archive_name(&e.file_name().to_string_lossy()).is_some())
+        {
+            eprintln!(
+                "warning: {} holds shard archives but no evaluations.csv: run `lubeopt merge {}` first to reuse them",
+                out.display(),
+                out.display()
+            );
+        }
+    }
+    let bar = evaluation_bar(0);
+    let start = Instant::now();
+    let run = pool
+        .install(|| {
+            sweep::run(&study, &plan, &out, a.shard, a.max_evaluations, &|p| {
+                bar.set_length(p.total as u64);
+                bar.set_position(p.done as u64);
+                bar.set_message(format!("feasible {}", p.feasible));
+            })
+        })
+        .map_err(sweep_error)?;
+    bar.finish_and_clear();
+    for w in &run.warnings {
+        eprintln!("warning: {w}");
+    }
+    let feasible = run.rows.iter().filter(|r| r.feasible(&plan.space)).count();
+    let failed = run
+        .rows
+        .iter()
+        .filter(|r| matches!(r.outcome, sweep::Outcome::Failed(_)))
+        .count();
+    let part = a
+        .shard
+        .map_or_else(String::new, |s| format!(", shard {s}: {}", run.rows.len()));
+    println!(
+        "{}: {} designs{part}; {} simulated now, {} from the archive, {} left; {} feasible, {} failed; {:.1} s; archive {}",
+        study.name,
+        plan.designs.len(),
+        run.simulated,
+        run.from_archive,
+        run.pending,
+        feasible,
+        failed,
+        start.elapsed().as_secs_f64(),
+        run.archive.display()
+    );
+    if a.shard.is_some() {
+        println!(
+            "merge the shards with `lubeopt merge {}`, then `lubeopt sweep STUDY --out {}` writes sweep.csv and sweep_maps.svg",
+            out.display(),
+            out.display()
+        );
+        return Ok(());
+    }
+    let mut stage = lubeopt::output::StagedOutput::new(&out)?;
+    sweep::write_results(&mut stage, &study, &plan, &run.rows)?;
+    let dir = stage.commit()?;
+    println!(
+        "results in {} (sweep.csv, sweep_maps.svg){}",
+        dir.display(),
+        if run.pending > 0 {
+            "; rerun to evaluate the designs left"
+        } else {
+            ""
+        }
+    );
+    Ok(())
+}
+
+fn merge_archives(a: &MergeArgs) -> Result<()> {
+    let m = lubeopt::study::sweep::merge_shards(&a.dir).map_err(sweep_error)?;
+    for w in &m.report.warnings {
+        eprintln!("warning: {w}");
+    }
+    for s in &m.missing {
+        eprintln!(
+            "warning: shard {s} ({}) is missing from {}",
+            s.archive_name(),
+            a.dir.display()
+        );
+    }
+    if m.report.conflicts > 0 {
+        eprintln!(
+            "warning: {} rows repeat a design with different figures; the first was kept",
+            m.report.conflicts
+        );
+    }
+    println!(
+        "merged {} archives into {}: {} designs, {} duplicates, {} conflicting (same design, other figures)",
+        m.inputs.len(),
+        m.output.display(),
+        m.report.rows,
+        m.report.duplicates,
+        m.report.conflicts
+    );
     Ok(())
 }

@@ -3,6 +3,7 @@
 
 mod plot;
 
+pub(crate) use plot::{err as plot_error, register_font};
 pub use plot::{line_plot, orbit_plot, Series};
 
 use std::fs;

@@ -7,7 +7,8 @@ use std::sync::Once;
 
 static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 
-fn register_font() {
+/// Registers the shipped font for plotters (once per process); every plot calls it first.
+pub(crate) fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
@@ -23,7 +24,8 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
 }
 
-fn err(path: &Path, e: impl std::fmt::Display) -> OutputError {
+/// A plotting error of the file `path`.
+pub(crate) fn err(path: &Path, e: impl std::fmt::Display) -> OutputError {
     OutputError::Plot {
         path: path.display().to_string(),
         message: e.to_string(),

@@ -394,3 +394,15 @@ impl ParetoRow {
         }
     }
 }
+
+/// The study of `lubeopt optimize` and `lubeopt sweep`: the file at `path`, or the embedded
+/// default optimization study ([`super::default_optimization_study`]) when there is none.
+pub fn load_optimization_study(path: Option<&std::path::Path>) -> Result<Study, StudyError> {
+    match path {
+        Some(p) => Study::load(p),
+        None => Study::parse(
+            &super::default_optimization_study(),
+            std::path::Path::new("studies/default-engine.toml + default-optimize.toml (embedded)"),
+        ),
+    }
+}

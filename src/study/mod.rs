@@ -9,6 +9,7 @@
 
 pub mod design;
 pub mod run;
+pub mod sweep;
 pub mod write;
 
 use crate::engine::{Engine, PressureTrace, SyntheticPressure};
@@ -253,6 +254,9 @@ pub struct Study {
     /// Design optimization (`lubeopt optimize`).
     #[serde(default)]
     pub optimize: Option<design::OptimizeSpec>,
+    /// Trade-off sweep (`lubeopt sweep`) over the `[optimize]` design space.
+    #[serde(default)]
+    pub sweep: Option<sweep::SweepSpec>,
     /// Where the file was read from (for relative paths and messages).
     #[serde(skip)]
     pub origin: PathBuf,
@@ -568,6 +572,9 @@ impl Study {
         }
         if let Some(o) = &self.optimize {
             o.validate(self)?;
+        }
+        if let Some(s) = &self.sweep {
+            s.validate(self)?;
         }
         let share: f64 = self.conditions.iter().map(|c| c.time_share_pct).sum();
         if share > 0.0 && (share - 100.0).abs() > 0.5 {
