@@ -1373,12 +1373,15 @@ fn sweep_study(a: &SweepArgs) -> Result<()> {
         }
     }
     let bar = evaluation_bar(0);
+    let resumed = std::sync::Once::new();
     let start = Instant::now();
     let run = pool
         .install(|| {
             sweep::run(&study, &plan, &out, a.shard, a.max_evaluations, &|p| {
                 bar.set_length(p.total as u64);
                 bar.set_position(p.done as u64);
+                // Designs answered by the archive at the start must not speed up the estimate.
+                resumed.call_once(|| bar.reset_eta());
                 bar.set_message(format!("feasible {}", p.feasible));
             })
         })

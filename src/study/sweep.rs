@@ -32,7 +32,8 @@
 use super::design::{OptimizeSpec, StudyProblem};
 use super::{Study, StudyError};
 use crate::optimize::archive::{
-    design_id, merge, shard_indices, Archive, ArchiveLayout, ArchiveWarning, Archived, MergeReport,
+    canonical_design, design_id, merge, shard_indices, Archive, ArchiveLayout, ArchiveWarning,
+    Archived, MergeReport,
 };
 use crate::optimize::doe::{full_factorial, latin_hypercube};
 use crate::optimize::{Bounds, Evaluation, OptimizeError, Problem, Status};
@@ -836,10 +837,13 @@ pub fn run(
     let rows: Vec<SweepRow> = selected
         .iter()
         .map(|&i| {
-            let x = &plan.designs[i];
+            // The archived (canonical, 12 significant digits) design is the one simulated.
+            let x = canonical_design(&plan.designs[i]);
             SweepRow::of(
-                x,
-                archive.get(&design_id(x, &fidelity)).map(|r| &r.evaluation),
+                &x,
+                archive
+                    .get(&design_id(&x, &fidelity))
+                    .map(|r| &r.evaluation),
             )
         })
         .collect();
