@@ -10,6 +10,7 @@
 pub mod design;
 pub mod report;
 pub mod run;
+pub mod sweep;
 pub mod thermal;
 pub mod write;
 
@@ -261,6 +262,9 @@ pub struct Study {
     /// Design optimization (`lubeopt optimize`).
     #[serde(default)]
     pub optimize: Option<design::OptimizeSpec>,
+    /// Trade-off sweep (`lubeopt sweep`) over the `[optimize]` design space.
+    #[serde(default)]
+    pub sweep: Option<sweep::SweepSpec>,
     /// Where the file was read from (for relative paths and messages).
     #[serde(skip)]
     pub origin: PathBuf,
@@ -613,6 +617,9 @@ impl Study {
         }
         if let Some(o) = &self.optimize {
             o.validate(self)?;
+        }
+        if let Some(s) = &self.sweep {
+            s.validate(self)?;
         }
         let share: f64 = self.conditions.iter().map(|c| c.time_share_pct).sum();
         if share > 0.0 && (share - 100.0).abs() > 0.5 {
