@@ -1006,24 +1006,60 @@ fn run_study(a: &RunArgs) -> Result<()> {
         .num_threads(a.threads.unwrap_or(0))
         .build()?;
     let mut runs: Vec<ConditionRun> = Vec::new();
-    for (k, &(i, j)) in jobs.iter().enumerate() {
+    let mut failures: Vec<String> = Vec::new();
+    // Every condition × case at once (and their bearings inside): rayon keeps both cores busy
+    // while one bearing's heat balance or cycle runs long.
+    let done: Vec<std::sync::atomic::AtomicU64> = jobs
+        .iter()
+        .map(|_| std::sync::atomic::AtomicU64::new(0))
+        .collect();
+    let finished = std::sync::atomic::AtomicUsize::new(0);
+    bar.set_message(format!("0 of {} runs", jobs.len()));
+    let results: Vec<_> = pool.install(|| {
+        use rayon::prelude::*;
+        jobs.par_iter()
+            .enumerate()
+            .map(|(k, &(i, j))| {
+                let (c, case) = (&conditions[i], &cases[j]);
+                let report = |f: f64| {
+                    done[k].store((f * 1000.0) as u64, std::sync::atomic::Ordering::Relaxed);
+                    let total: u64 = done
+                        .iter()
+                        .map(|d| d.load(std::sync::atomic::Ordering::Relaxed))
+                        .sum();
+                    bar.set_position(total);
+                };
+                let r = run_condition(
+                    &study,
+                    c,
+                    case,
+                    &DesignOverrides::default(),
+                    settings,
+                    &report,
+                );
+                let n = finished.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                bar.set_message(format!("{n} of {} runs", jobs.len()));
+                r
+            })
+            .collect()
+    });
+    for (run, &(i, j)) in results.into_iter().zip(&jobs) {
         let (c, case) = (&conditions[i], &cases[j]);
-        bar.set_message(format!("{} {}", c.name, case.name));
-        let base = 1000 * k as u64;
-        let run = pool.install(|| {
-            run_condition(
-                &study,
-                c,
-                case,
-                &DesignOverrides::default(),
-                settings,
-                &|f| bar.set_position(base + (f * 1000.0) as u64),
-            )
-        });
-        let run = run.map_err(|e| anyhow::anyhow!("{e}"))?;
-        runs.push(run);
+        match run {
+            Ok(run) => runs.push(run),
+            // One condition's failure does not throw away the others of a study: it is
+            // reported here, in report.md, and by the exit status.
+            Err(e) if !single => {
+                bar.suspend(|| eprintln!("error: {e} (the study goes on without it)"));
+                failures.push(format!("{} ({}): {e}", c.name, case.name));
+            }
+            Err(e) => return Err(anyhow::anyhow!("{e}")),
+        }
     }
     bar.finish_and_clear();
+    if runs.is_empty() {
+        anyhow::bail!("every condition failed: {}", failures.join("; "));
+    }
     let wall_s = start.elapsed().as_secs_f64();
     if single {
         write_condition(&mut stage, &runs[0])?;
@@ -1073,6 +1109,7 @@ fn run_study(a: &RunArgs) -> Result<()> {
         &runs,
         settings,
         start.elapsed().as_secs_f64(),
+        &failures,
     )?;
     let dir = stage.commit()?;
     #[derive(serde::Serialize)]
@@ -1114,6 +1151,13 @@ fn run_study(a: &RunArgs) -> Result<()> {
                 );
             }
         }
+    }
+    if !failures.is_empty() {
+        anyhow::bail!(
+            "{} of {} condition runs failed (results of the others are written, report.md lists the failures)",
+            failures.len(),
+            jobs.len()
+        );
     }
     Ok(())
 }

@@ -189,3 +189,46 @@ fn bad_study_is_exit_2_naming_file_and_field_and_keeps_old_results() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("1400rpm"));
 }
+
+#[test]
+fn heat_balance_closes_the_energy_balance_of_every_bearing() {
+    // [thermal] model = "heat_balance" on the run's own grid and step: the bearings.csv figures
+    // are then those of the balance's last evaluation, and each bearing must satisfy
+    // T_film − T_supply = f·(1 − s)·P/(ρ(T)·c_p·Q) to the balance tolerance (1 K here, to keep
+    // the test short) plus the rounding of the CSV values.
+    let dir = tmp("thermal");
+    let study = small_study(&dir);
+    let text = std::fs::read_to_string(&study).unwrap().replace(
+        "[numerics]",
+        "[thermal]\nmodel = \"heat_balance\"\nshare_to_surroundings = 0.2\neffective_rise_fraction = 0.5\noil_heat_capacity_j_kgk = 2000.0\ntolerance_k = 1.0\ngrid = \"8x64\"\nstep_deg = 8.0\nmax_cycles = 3\n\n[numerics]",
+    );
+    std::fs::write(&study, text).unwrap();
+    let out = dir.join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_lubeopt"))
+        .args([
+            "run",
+            study.to_str().unwrap(),
+            "--condition",
+            "1400rpm",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let oil = lubeopt::oil::database().get("SAE 15W40").unwrap().clone();
+    let supply_c = 100.0; // the 1400rpm condition of the default engine
+    for r in read_csv(&out.join("bearings.csv")) {
+        let t = num(&r, "film_temperature_c");
+        let rise = t - supply_c;
+        assert!((num(&r, "temperature_rise_k") - rise).abs() < 1e-9);
+        let p = num(&r, "hydraulic_power_w") + num(&r, "asperity_power_w");
+        let q = num(&r, "edge_flow_lpm") / 6e4;
+        let balance = 0.5 * 0.8 * p / (oil.density_kg_m3(t) * 2000.0 * q);
+        assert!(
+            rise > 0.0 && (rise - balance).abs() <= 1.0 + 1e-6,
+            "MB{}: rise {rise} K vs balance {balance} K",
+            r["bearing"]
+        );
+    }
+}

@@ -107,6 +107,7 @@ pub fn write_report(
     runs: &[ConditionRun],
     settings: RunSettings,
     wall_s: f64,
+    failures: &[String],
 ) -> Result<(), OutputError> {
     let rows = summary_rows(study, runs);
     stage.write_csv("summary.csv", &rows)?;
@@ -164,6 +165,16 @@ pub fn write_report(
                 .map(move |b| format!("MB{} {} {}", b.bearing, r.condition, r.case))
         })
         .collect();
+    if !failures.is_empty() {
+        let _ = writeln!(
+            w,
+            "**Failed runs** (left out of every table and weighted figure below):\n"
+        );
+        for f in failures {
+            let _ = writeln!(w, "- {f}");
+        }
+        let _ = writeln!(w);
+    }
     if !not_periodic.is_empty() {
         let _ = writeln!(
             w,

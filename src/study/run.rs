@@ -80,7 +80,7 @@ pub enum RunError {
         case: String,
         /// What failed.
         #[source]
-        source: HeatBalanceError<CycleError>,
+        source: Box<HeatBalanceError<CycleError>>,
     },
 }
 
@@ -286,7 +286,7 @@ pub fn run_condition(
                         bearing,
                         condition: condition.name.clone(),
                         case: case.name.clone(),
-                        source,
+                        source: Box::new(source),
                     })?;
                     Some(hb)
                 }

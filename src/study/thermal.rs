@@ -388,7 +388,7 @@ mod tests {
         let f = |t: f64| {
             let b = point(t);
             t - 90.0
-                - s.effective_rise_fraction * b.power_w
+                - s.effective_rise_fraction * (1.0 - s.share_to_surroundings) * b.power_w
                     / (b.density_kg_m3 * s.oil_heat_capacity_j_kgk * b.flow_m3_s)
         };
         let (mut lo, mut hi) = (90.0, 240.0);
