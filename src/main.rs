@@ -103,9 +103,10 @@ struct OptimizeArgs {
     /// Output folder (default results/<study>/).
     #[arg(long)]
     out: Option<std::path::PathBuf>,
-    /// Re-evaluate this many front designs at the study's own (full) numerics.
-    #[arg(long, default_value_t = 0)]
-    confirm: usize,
+    /// Re-evaluate this many front designs at the study's own (full) numerics (default: the
+    /// study's `[optimize] confirm`).
+    #[arg(long)]
+    confirm: Option<usize>,
 }
 
 #[derive(clap::Args)]
@@ -1163,14 +1164,8 @@ fn run_study(a: &RunArgs) -> Result<()> {
 }
 
 fn optimize_study(a: &OptimizeArgs) -> Result<()> {
-    use lubeopt::optimize::archive::{Archive, ArchiveLayout, Archived};
-    use lubeopt::optimize::nsga2::{nsga2_with_observer, Nsga2Settings};
-    use lubeopt::optimize::pareto::non_dominated;
-    use lubeopt::output::{line_plot, Series, StagedOutput};
-    use lubeopt::study::design::{
-        load_optimization_study, variable_columns, ParetoRow, StudyProblem, MARGINS, OBJECTIVES,
-    };
-    use lubeopt::study::run::RunSettings;
+    use lubeopt::study::design::load_optimization_study;
+    use lubeopt::study::optimization::{optimize, write_outputs, OptimizeOptions, Stage};
     let study = load_optimization_study(a.study.as_deref()).map_err(|e| bad(e.to_string()))?;
     let spec = study.optimize.clone().ok_or_else(|| {
         bad(format!(
@@ -1183,191 +1178,58 @@ fn optimize_study(a: &OptimizeArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| std::path::Path::new("results").join(&study.name));
-    std::fs::create_dir_all(&out)?;
-    let layout = ArchiveLayout::new(
-        variable_columns(&spec),
-        OBJECTIVES.iter().map(|s| s.to_string()).collect::<Vec<_>>(),
-        MARGINS.iter().map(|s| s.to_string()).collect::<Vec<_>>(),
-    );
-    let (archive, warnings) =
-        Archive::open(out.join("evaluations.csv"), layout).map_err(|e| bad(e.to_string()))?;
-    for w in warnings {
-        eprintln!("warning: {w:?}");
-    }
-    let resumed = archive.len();
-    let fidelity = spec.fidelity();
-    let problem = StudyProblem::new(&study, &spec, spec.explore_settings(&study));
-    let archived = Archived::new(problem, archive, fidelity.clone())?;
-    let settings = Nsga2Settings {
-        population: spec.population,
-        generations: spec.generations,
+    let options = OptimizeOptions {
         max_evaluations: a.max_evaluations,
         seed: a.seed.unwrap_or(spec.seed),
-        ..Default::default()
+        confirm: a.confirm.unwrap_or(spec.confirm),
     };
-    let planned = a
-        .max_evaluations
-        .unwrap_or(spec.population * (spec.generations + 1));
-    let bar = evaluation_bar(planned as u64);
-    let start = std::time::Instant::now();
-    let result = pool
-        .install(|| {
-            nsga2_with_observer(&archived, &settings, |p| {
-                bar.set_position(p.evaluations as u64);
-                bar.set_message(format!(
-                    "feasible {} best friction {:.1} W",
-                    p.feasible,
-                    p.best.first().copied().unwrap_or(f64::INFINITY)
-                ));
-                std::ops::ControlFlow::Continue(())
-            })
-        })
+    let bar = evaluation_bar(0);
+    let progress = |s: Stage| match s {
+        Stage::Search {
+            done,
+            planned,
+            feasible,
+            best_w,
+        } => {
+            bar.set_length(planned as u64);
+            bar.set_position(done as u64);
+            bar.set_message(format!("feasible {feasible} best friction {best_w:.1} W"));
+        }
+        Stage::Sensitivity { planned } => {
+            bar.set_message(format!("sensitivities ({planned} designs)"));
+        }
+        Stage::Confirm { planned } => {
+            bar.set_message(format!("confirming {planned} designs at full numerics"));
+        }
+    };
+    let (outcome, warnings) = pool
+        .install(|| optimize(&study, &spec, &out, &options, &progress))
         .map_err(|e| match e {
-            lubeopt::optimize::OptimizeError::BadSettings { .. } => bad(format!("optimizer: {e}")),
+            lubeopt::study::optimization::OptimizationError::Optimize(
+                lubeopt::optimize::OptimizeError::BadSettings { .. },
+            ) => bad(format!("optimizer: {e}")),
             other => anyhow::anyhow!(other),
         })?;
     bar.finish_and_clear();
-    let calls = archived.calls();
-    let (problem, archive) = archived.into_parts()?;
-    // The front over the whole archive (this fidelity), feasible designs only.
-    let points: Vec<lubeopt::optimize::Point> = archive
-        .records()
-        .iter()
-        .filter(|r| r.fidelity == fidelity)
-        .map(|r| lubeopt::optimize::Point {
-            x: r.x.clone(),
-            evaluation: r.evaluation.clone(),
-        })
-        .collect();
-    let mut front = non_dominated(&points);
-    front.sort_by(|p, q| p.evaluation.objectives[0].total_cmp(&q.evaluation.objectives[0]));
-    // Figures of the front at exploration fidelity (from the archive) and, for the first
-    // `confirm` designs, re-evaluated at the study's full numerics.
-    let mut rows = Vec::new();
-    for p in &front {
-        let f = lubeopt::study::design::DesignFigures {
-            friction_power_w: p.evaluation.objectives[0],
-            hydraulic_power_w: f64::NAN,
-            asperity_power_w: f64::NAN,
-            min_h_min_um: -p.evaluation.objectives[1],
-            max_p_max_mpa: spec.max_p_max_mpa - p.evaluation.margins[1],
-            critical_bearing: 0,
-            critical_condition: String::new(),
-        };
-        rows.push(ParetoRow::new(&spec, &p.x, &f, &fidelity));
+    for w in warnings {
+        eprintln!("warning: {w}");
     }
-    let full = StudyProblem::new(&study, &spec, RunSettings::of(&study));
-    let mut confirmed = Vec::new();
-    for p in front.iter().take(a.confirm) {
-        match full.simulate(&p.x) {
-            Ok(f) => confirmed.push(ParetoRow::new(
-                &spec,
-                &p.x,
-                &f,
-                &format!("{}@{}deg", study.numerics.grid, study.numerics.step_deg),
-            )),
-            Err(e) => eprintln!("warning: confirmation of {:?} failed: {e}", p.x),
-        }
-    }
-    // Detailed figures (hydraulic/asperity split, critical bearing) of the front: from this
-    // run's simulations, or simulated again for designs resumed from the archive.
-    let detailed: Vec<ParetoRow> = pool.install(|| {
-        use rayon::prelude::*;
-        front
-            .par_iter()
-            .filter_map(|p| {
-                problem
-                    .details(&p.x)
-                    .or_else(|| problem.simulate(&p.x).ok())
-                    .map(|f| ParetoRow::new(&spec, &p.x, &f, &fidelity))
-            })
-            .collect()
-    });
-    let rows = if detailed.len() == rows.len() {
-        detailed
-    } else {
-        rows
-    };
-    let mut stage = StagedOutput::new(&out)?;
-    let mut all = rows.clone();
-    all.extend(confirmed.iter().cloned());
-    stage.write_csv("pareto.csv", &all)?;
-    let pts = |rs: &[ParetoRow]| {
-        rs.iter()
-            .map(|r| (r.min_h_min_um, r.friction_power_w))
-            .collect::<Vec<_>>()
-    };
-    let mut series = vec![Series {
-        label: format!("front ({fidelity})"),
-        points: pts(&rows),
-    }];
-    if !confirmed.is_empty() {
-        series.push(Series {
-            label: "confirmed (full numerics)".into(),
-            points: pts(&confirmed),
-        });
-    }
-    let p = stage.path("pareto.svg");
-    line_plot(
-        &p,
-        "Endurance-weighted friction vs worst minimum film (Pareto front)",
-        "worst min h_min (µm)",
-        "friction power (W)",
-        &series,
-    )?;
-    let mut report = format!(
-        "# {} — design optimization\n\n{}\n\nNSGA-II, population {}, {} evaluations in the archive at fidelity `{}` ({} new this run, {} resumed), {:.0} s.\n\nObjectives: endurance-weighted friction power (minimise) and the worst cycle minimum film over all bearings and conditions (maximise). Constraints: h_min ≥ {} µm, p_max ≤ {} MPa.\n\n",
-        study.name, study.description, spec.population, points.len(), fidelity, calls, resumed, start.elapsed().as_secs_f64(), spec.min_h_min_um, spec.max_p_max_mpa
-    );
-    report.push_str("## Pareto front (feasible, non-dominated)\n\n| clearance µm | roughness µm | friction W | hydraulic W | asperity W | min h_min µm | critical |\n|---|---|---|---|---|---|---|\n");
-    for r in &rows {
-        report.push_str(&format!(
-            "| {:.1} | {:.3} | {:.1} | {:.1} | {:.3} | {:.3} | MB{} at {} |\n",
-            r.clearance_um,
-            r.roughness_um,
-            r.friction_power_w,
-            r.hydraulic_power_w,
-            r.asperity_power_w,
-            r.min_h_min_um,
-            r.critical_bearing,
-            r.critical_condition
-        ));
-    }
-    if let Some(best) = rows.first() {
-        report.push_str(&format!(
-            "\n**Lowest-friction feasible design:** clearance {:.1} µm, σ {:.3} µm: {:.1} W, worst film {:.3} µm (MB{} at {}).\n",
-            best.clearance_um, best.roughness_um, best.friction_power_w, best.min_h_min_um, best.critical_bearing, best.critical_condition
-        ));
-    } else {
-        report.push_str("\nNo feasible design was found within the budget.\n");
-    }
-    if !confirmed.is_empty() {
-        report.push_str("\n## Confirmed at full numerics\n\n| clearance µm | roughness µm | friction W | min h_min µm |\n|---|---|---|---|\n");
-        for r in &confirmed {
-            report.push_str(&format!(
-                "| {:.1} | {:.3} | {:.1} | {:.3} |\n",
-                r.clearance_um, r.roughness_um, r.friction_power_w, r.min_h_min_um
-            ));
-        }
-    }
-    report.push_str("\n## Limits of this study\n\n- Exploration runs on a coarse grid and crank-angle step; figures at full numerics differ (see the confirmed rows when `--confirm N` was given).\n- Loads are statically determinate (no crankshaft flexibility), counterweights neglected, housing rigid, film isothermal at supply temperature + the condition's rise.\n- The oil is the case's; oil grade parameters are not yet design variables.\n");
-    stage.write("report.md", &report)?;
-    let dir = stage.commit()?;
+    let dir = write_outputs(&study, &spec, &outcome, &out)?;
     println!(
-        "{}: {} designs on the front ({} evaluations, {} new), results in {}",
+        "{}: {} designs on the front ({} explored, {} new simulations, {:.0} s), results in {}",
         study.name,
-        rows.len(),
-        points.len(),
-        calls,
+        outcome.front.len(),
+        outcome.explored.len(),
+        outcome.simulations,
+        outcome.wall_s,
         dir.display()
     );
-    for r in rows.iter().take(5) {
+    for d in outcome.front.iter().take(5) {
         println!(
-            "  clearance {:>6.1} µm  σ {:>5.3} µm  friction {:>8.1} W  worst h_min {:>6.3} µm",
-            r.clearance_um, r.roughness_um, r.friction_power_w, r.min_h_min_um
+            "  {:?}  friction {:>8.1} W  worst h_min {:>6.3} µm",
+            d.x, d.figures.friction_power_w, d.figures.min_h_min_um
         );
     }
-    let _ = result;
     Ok(())
 }
 

@@ -26,19 +26,7 @@ fn rows(p: &std::path::Path) -> Vec<HashMap<String, String>> {
 }
 
 fn study() -> String {
-    let mut out = String::new();
-    for (i, block) in lubeopt::study::DEFAULT_ENGINE_STUDY
-        .split("[[condition]]")
-        .enumerate()
-    {
-        if i == 0 {
-            out.push_str(block);
-        } else if block.contains("\"1400rpm\"") {
-            out.push_str("[[condition]]");
-            out.push_str(&block.replace("time_share_pct = 34.38", "time_share_pct = 100.0"));
-        }
-    }
-    out.replace("name = \"default-engine\"", "name = \"tiny-opt\"")
+    engine_one_condition()
         + r#"
 [optimize]
 case = "15w40_t"
@@ -63,6 +51,23 @@ upper = 0.6
 "#
 }
 
+/// The default engine at its 1400 rpm condition only (time share 100 %).
+fn engine_one_condition() -> String {
+    let mut out = String::new();
+    for (i, block) in lubeopt::study::DEFAULT_ENGINE_STUDY
+        .split("[[condition]]")
+        .enumerate()
+    {
+        if i == 0 {
+            out.push_str(block);
+        } else if block.contains("\"1400rpm\"") {
+            out.push_str("[[condition]]");
+            out.push_str(&block.replace("time_share_pct = 34.38", "time_share_pct = 100.0"));
+        }
+    }
+    out.replace("name = \"default-engine\"", "name = \"tiny-opt\"")
+}
+
 #[test]
 fn optimize_writes_a_feasible_front_and_resumes_without_recomputing() {
     let dir = tmp("run");
@@ -81,7 +86,18 @@ fn optimize_writes_a_feasible_front_and_resumes_without_recomputing() {
     run();
     let archive = std::fs::read(out.join("evaluations.csv")).unwrap();
     let evals = rows(&out.join("evaluations.csv"));
-    assert_eq!(evals.len(), 4, "one archive row per evaluation");
+    // One archive row per evaluation: the 4 of the search, then up to 2 per variable for the
+    // sensitivities around the recommended design (fewer when a neighbour is already known).
+    assert!(
+        (5..=8).contains(&evals.len()),
+        "{} archive rows",
+        evals.len()
+    );
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("## Sensitivities"), "{report}");
+    for v in ["| clearance_um |", "| roughness_um |"] {
+        assert!(report.contains(v), "no sensitivity row {v}");
+    }
     let front = rows(&out.join("pareto.csv"));
     assert!(!front.is_empty());
     let num = |r: &HashMap<String, String>, k: &str| -> f64 { r[k].parse().unwrap() };
@@ -106,4 +122,101 @@ fn optimize_writes_a_feasible_front_and_resumes_without_recomputing() {
     // A rerun with the same seed answers every design from the archive: nothing is appended.
     run();
     assert_eq!(std::fs::read(out.join("evaluations.csv")).unwrap(), archive);
+}
+
+#[test]
+fn oil_grade_is_a_discrete_variable_inside_sae_j300() {
+    let dir = tmp("grade");
+    let file = dir.join("grade.toml");
+    // Grade × KV100 position in its J300 window × HTHS above the grade minimum, at the study's
+    // clearance and roughness; no film limit to speak of, so every design is feasible.
+    std::fs::write(
+        &file,
+        engine_one_condition()
+            + r#"
+[optimize]
+case = "15w40_t"
+min_h_min_um = 0.1
+max_p_max_mpa = 500.0
+population = 6
+generations = 1
+seed = 3
+grid = "8x64"
+step_deg = 8.0
+max_cycles = 2
+
+[[optimize.variable]]
+name = "grade"
+choices = ["0W-16", "15W-40"]
+
+[[optimize.variable]]
+name = "kv100_grade_fraction"
+lower = 0.1
+upper = 0.9
+
+[[optimize.variable]]
+name = "hths_above_grade_min_mpas"
+lower = 0.05
+upper = 0.5
+"#,
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_lubeopt"))
+        .args(["optimize", file.to_str().unwrap(), "--max-evaluations", "6"])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let num = |r: &HashMap<String, String>, k: &str| -> f64 { r[k].parse().unwrap() };
+    // Every archived design names a choice: the grade column holds an index 0 or 1.
+    let evals = rows(&out.join("evaluations.csv"));
+    for r in &evals {
+        let g = num(r, "grade");
+        assert!(g == 0.0 || g == 1.0, "grade {g}");
+    }
+    // The front: each design's oil inside its J300 grade (SAE J300 2015: 0W-16 KV100
+    // [6.1, 8.2) mm²/s, HTHS ≥ 2.3; 15W-40 [12.5, 16.3), HTHS ≥ 3.7), at the fraction asked.
+    let front = rows(&out.join("pareto.csv"));
+    assert!(!front.is_empty());
+    let mut best = HashMap::new();
+    for r in &front {
+        let (lo, hi, hths_min) = match r["grade"].as_str() {
+            "0W-16" => (6.1, 8.2, 2.3),
+            "15W-40" => (12.5, 16.3, 3.7),
+            g => panic!("grade {g}"),
+        };
+        assert_eq!(r["oil_grade"], r["grade"]);
+        let kv = num(r, "kv100_mm2_s");
+        let f = num(r, "kv100_grade_fraction");
+        assert!(
+            (kv - (lo + f * (hi - lo))).abs() < 1e-9,
+            "KV100 {kv} at fraction {f}"
+        );
+        let h = num(r, "hths_mpas");
+        assert!((h - hths_min - num(r, "hths_above_grade_min_mpas")).abs() < 1e-9);
+        let e = best
+            .entry(r["grade"].clone())
+            .or_insert((f64::INFINITY, 0.0f64));
+        e.0 = e.0.min(num(r, "friction_power_w"));
+        e.1 = e.1.max(num(r, "min_h_min_um"));
+    }
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        report.contains("## Recommended design per oil grade"),
+        "{report}"
+    );
+    // Physics: the thin 0W-16 has less viscous friction than any 15W-40 on the front, and a
+    // thinner film (both grades on the front because each wins one objective).
+    if let (Some(thin), Some(thick)) = (best.get("0W-16"), best.get("15W-40")) {
+        assert!(thin.0 < thick.0, "0W-16 {thin:?} vs 15W-40 {thick:?}");
+        assert!(thin.1 < thick.1, "0W-16 {thin:?} vs 15W-40 {thick:?}");
+    }
+    assert!(
+        best.contains_key("0W-16"),
+        "the lowest-friction design is a 0W-16: {best:?}"
+    );
+    assert!(out.join("friction_vs_kv100_grade_fraction.svg").is_file());
+    assert!(out.join("h_min_margin_by_bearing.svg").is_file());
 }

@@ -606,6 +606,11 @@ impl<P: Problem> Archived<P> {
         lock(&self.write_error).clone()
     }
 
+    /// The wrapped problem.
+    pub fn problem(&self) -> &P {
+        &self.problem
+    }
+
     /// The inner problem and the archive; errors if an append failed during the run.
     pub fn into_parts(self) -> Result<(P, Archive)> {
         let archive = self.archive.into_inner().unwrap_or_else(|e| e.into_inner());
@@ -638,6 +643,9 @@ impl<P: Problem> Problem for Archived<P> {
     }
     fn n_constraints(&self) -> usize {
         self.problem.n_constraints()
+    }
+    fn snap(&self, x: &mut [f64]) {
+        self.problem.snap(x)
     }
     fn evaluate(&self, x: &[f64]) -> Evaluation {
         let xc = canonical_design(x);

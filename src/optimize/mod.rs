@@ -153,6 +153,12 @@ pub trait Problem: Sync {
     /// Evaluates one design inside the bounds.
     fn evaluate(&self, x: &[f64]) -> Evaluation;
 
+    /// Moves a design inside the bounds onto the problem's admissible set, e.g. rounds a
+    /// discrete (integer-coded) variable. The population algorithms call it on every candidate
+    /// before it is evaluated, so that two candidates naming the same discrete design are one
+    /// design (evaluated once). Default: every variable is continuous (no change).
+    fn snap(&self, _x: &mut [f64]) {}
+
     /// Number of design variables.
     fn n_variables(&self) -> usize {
         self.bounds().len()
@@ -171,6 +177,9 @@ impl<P: Problem + ?Sized> Problem for &P {
     }
     fn evaluate(&self, x: &[f64]) -> Evaluation {
         (**self).evaluate(x)
+    }
+    fn snap(&self, x: &mut [f64]) {
+        (**self).snap(x)
     }
 }
 
@@ -254,6 +263,9 @@ impl<P: Problem> Problem for EpsilonConstraint<P> {
     }
     fn n_constraints(&self) -> usize {
         self.problem.n_constraints() + self.limits.len()
+    }
+    fn snap(&self, x: &mut [f64]) {
+        self.problem.snap(x)
     }
     fn evaluate(&self, x: &[f64]) -> Evaluation {
         let e = evaluate_checked(&self.problem, x);

@@ -223,6 +223,9 @@ where
                 .collect(),
         );
     }
+    for d in &mut designs {
+        problem.snap(d);
+    }
     let mut best = vec![f64::INFINITY; n_obj];
     let (evals, made) = evaluate_batch(problem, &designs, &HashMap::new());
     let mut evaluations = made;
@@ -284,6 +287,8 @@ where
             };
             polynomial_mutation(&mut rng, &mut c1, bounds, p_mut, settings.mutation_eta);
             polynomial_mutation(&mut rng, &mut c2, bounds, p_mut, settings.mutation_eta);
+            problem.snap(&mut c1);
+            problem.snap(&mut c2);
             children.push(c1);
             children.push(c2);
         }
@@ -588,6 +593,55 @@ mod tests {
             // Within 1 % of the span of the true Pareto set [0, 2] after 1640 evaluations.
             assert!((-0.02..=2.02).contains(&q.x[0]), "{:?}", q.x);
         }
+    }
+
+    /// A mixed problem: `x[0]` an integer level in [0, 4] (rounded by `snap`), `x[1]` real.
+    /// f = ((x₀ − 2)² + x₁², (x₀ − 2)² + (x₁ − 1)²): the front is x₀ = 2, x₁ ∈ [0, 1].
+    struct Mixed {
+        bounds: Vec<Bounds>,
+        seen: std::sync::Mutex<Vec<Vec<f64>>>,
+    }
+    impl Problem for Mixed {
+        fn bounds(&self) -> &[Bounds] {
+            &self.bounds
+        }
+        fn n_objectives(&self) -> usize {
+            2
+        }
+        fn n_constraints(&self) -> usize {
+            0
+        }
+        fn snap(&self, x: &mut [f64]) {
+            x[0] = x[0].round();
+        }
+        fn evaluate(&self, x: &[f64]) -> Evaluation {
+            self.seen.lock().unwrap().push(x.to_vec());
+            let d = (x[0] - 2.0).powi(2);
+            Evaluation::ok(vec![d + x[1] * x[1], d + (x[1] - 1.0).powi(2)], vec![])
+        }
+    }
+
+    #[test]
+    fn discrete_variables_are_snapped_before_evaluation() {
+        let p = Mixed {
+            bounds: vec![Bounds::new(0.0, 4.0), Bounds::new(-3.0, 3.0)],
+            seen: Default::default(),
+        };
+        let s = Nsga2Settings {
+            population: 20,
+            generations: 15,
+            ..Default::default()
+        };
+        let r = nsga2(&p, &s).unwrap();
+        let seen = p.seen.lock().unwrap();
+        assert!(seen.iter().all(|x| x[0].fract() == 0.0), "unsnapped design");
+        // Snapped duplicates are one design: no design evaluated twice.
+        let mut keys: Vec<Vec<u64>> = seen.iter().map(|x| bits(x)).collect();
+        keys.sort();
+        keys.dedup();
+        assert_eq!(keys.len(), seen.len());
+        assert!(r.front.iter().all(|q| q.x[0] == 2.0), "front off x0 = 2");
+        assert!(r.front.len() >= 10);
     }
 
     #[test]

@@ -4,7 +4,7 @@
 mod plot;
 
 pub(crate) use plot::{err as plot_error, register_font};
-pub use plot::{line_plot, orbit_plot, Series};
+pub use plot::{line_plot, orbit_plot, scatter_plot, Series};
 
 use std::fs;
 use std::path::{Path, PathBuf};

@@ -53,11 +53,35 @@ pub fn line_plot(
     y_label: &str,
     series: &[Series],
 ) -> Result<(), OutputError> {
+    xy_plot(path, title, (x_label, y_label), series, &[])
+}
+
+/// A scatter plot: each series of `points` drawn as markers in its own colour (a legend entry
+/// each), over optional `lines` (limits, fronts) drawn as lines after them in the palette.
+pub fn scatter_plot(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    points: &[Series],
+    lines: &[Series],
+) -> Result<(), OutputError> {
+    xy_plot(path, title, (x_label, y_label), lines, points)
+}
+
+fn xy_plot(
+    path: &Path,
+    title: &str,
+    (x_label, y_label): (&str, &str),
+    lines: &[Series],
+    markers: &[Series],
+) -> Result<(), OutputError> {
     register_font();
     let root = SVGBackend::new(path, (900, 540)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(path, e))?;
-    let (x0, x1) = range(series.iter().flat_map(|s| s.points.iter().map(|p| p.0)));
-    let (y0, y1) = range(series.iter().flat_map(|s| s.points.iter().map(|p| p.1)));
+    let all = || markers.iter().chain(lines).flat_map(|s| s.points.iter());
+    let (x0, x1) = range(all().map(|p| p.0));
+    let (y0, y1) = range(all().map(|p| p.1));
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 22))
         .margin(12)
@@ -71,8 +95,21 @@ pub fn line_plot(
         .y_desc(y_label)
         .draw()
         .map_err(|e| err(path, e))?;
-    for (i, s) in series.iter().enumerate() {
+    for (i, s) in markers.iter().enumerate() {
         let color = Palette99::pick(i).to_rgba();
+        chart
+            .draw_series(
+                s.points
+                    .iter()
+                    .filter(|p| p.0.is_finite() && p.1.is_finite())
+                    .map(|&p| Circle::new(p, 4, color.filled())),
+            )
+            .map_err(|e| err(path, e))?
+            .label(s.label.clone())
+            .legend(move |(x, y)| Circle::new((x + 9, y), 4, color.filled()));
+    }
+    for (i, s) in lines.iter().enumerate() {
+        let color = Palette99::pick(markers.len() + i).to_rgba();
         chart
             .draw_series(LineSeries::new(
                 s.points.iter().copied(),
@@ -84,7 +121,7 @@ pub fn line_plot(
                 PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
             });
     }
-    if series.len() > 1 {
+    if lines.len() + markers.len() > 1 {
         chart
             .configure_series_labels()
             .background_style(WHITE.mix(0.8))

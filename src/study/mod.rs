@@ -8,6 +8,7 @@
 //! ([`DesignOverrides`]).
 
 pub mod design;
+pub mod optimization;
 pub mod report;
 pub mod run;
 pub mod sweep;
@@ -290,8 +291,14 @@ pub struct Reference {
 pub struct DesignOverrides {
     /// Radial clearance of every main bearing, m.
     pub clearance_m: Option<f64>,
+    /// Radial clearance of single main bearings, `(bearing (1-based), m)`; before `clearance_m`.
+    pub bearing_clearance_m: Vec<(usize, f64)>,
     /// Composite roughness σ, m (split between journal and shell in the study's ratio).
     pub sigma_m: Option<f64>,
+    /// Journal RMS roughness Rq, m (with `shell_rq_m`, in place of `sigma_m`'s split).
+    pub journal_rq_m: Option<f64>,
+    /// Shell RMS roughness Rq, m.
+    pub shell_rq_m: Option<f64>,
     /// An oil replacing the case's (e.g. fitted from grade parameters).
     pub oil: Option<Oil>,
 }
@@ -323,6 +330,9 @@ impl Study {
             message: e.to_string(),
         })?;
         s.origin = origin.to_path_buf();
+        if let Some(o) = s.optimize.as_mut() {
+            o.complete();
+        }
         s.validate()?;
         Ok(s)
     }
@@ -737,9 +747,14 @@ impl Study {
         let d = o.and_then(|o| o.diameter_mm).unwrap_or(b.diameter_mm) * 1e-3;
         let w = o.and_then(|o| o.width_mm).unwrap_or(b.width_mm) * 1e-3;
         let c = design
-            .clearance_m
+            .bearing_clearance_m
+            .iter()
+            .find(|(n, _)| *n == bearing)
+            .map(|&(_, c)| c)
+            .or(design.clearance_m)
             .unwrap_or(o.and_then(|o| o.clearance_um).unwrap_or(b.clearance_um) * 1e-6);
-        let (rj, rs) = (b.rq_journal_um * 1e-6, b.rq_shell_um * 1e-6);
+        let rj = design.journal_rq_m.unwrap_or(b.rq_journal_um * 1e-6);
+        let rs = design.shell_rq_m.unwrap_or(b.rq_shell_um * 1e-6);
         let roughness = match design.sigma_m {
             Some(sigma) => {
                 let s0 = rj.hypot(rs);
@@ -853,7 +868,10 @@ mod tests {
         assert_eq!(s.conditions.len(), 5);
         let d = Study::parse(&default_optimization_study(), Path::new("default")).unwrap();
         assert_eq!(d.name, "default");
-        assert_eq!(d.optimize.as_ref().unwrap().variables.len(), 2);
+        let opt = d.optimize.as_ref().unwrap();
+        assert_eq!(opt.variables.len(), 3);
+        // The grade variable's bounds are filled in: its choice indices.
+        assert_eq!((opt.variables[0].lower, opt.variables[0].upper), (0.0, 4.0));
     }
 
     #[test]
@@ -884,10 +902,24 @@ mod tests {
         let d = DesignOverrides {
             clearance_m: Some(40e-6),
             sigma_m: Some(0.3e-6),
-            oil: None,
+            ..Default::default()
         };
         let p = s.bearing_problem(1, c, &s.cases[0], &d, s.grid());
         assert!((p.geometry.clearance_m - 40e-6).abs() < 1e-15);
         assert!((p.roughness.sigma_m() - 0.3e-6).abs() < 1e-15);
+        // A single bearing's clearance wins over the all-bearing one, only at that bearing;
+        // journal and shell Rq give σ = √(Rq_j² + Rq_s²).
+        let d = DesignOverrides {
+            clearance_m: Some(40e-6),
+            bearing_clearance_m: vec![(6, 60e-6)],
+            journal_rq_m: Some(0.3e-6),
+            shell_rq_m: Some(0.4e-6),
+            ..Default::default()
+        };
+        let p6 = s.bearing_problem(6, c, &s.cases[0], &d, s.grid());
+        let p5 = s.bearing_problem(5, c, &s.cases[0], &d, s.grid());
+        assert!((p6.geometry.clearance_m - 60e-6).abs() < 1e-15);
+        assert!((p5.geometry.clearance_m - 40e-6).abs() < 1e-15);
+        assert!((p5.roughness.sigma_m() - 0.5e-6).abs() < 1e-15);
     }
 }

@@ -323,19 +323,30 @@ pub fn write_report(
                         f64::NAN
                     }
                 });
+                // No bearing in contact: no "worst" bearing to name.
+                let contact = if cr.1 == 0 {
+                    "0 (no contact)".to_string()
+                } else {
+                    format!("{:.2e} (MB{})", cr.0, cr.1)
+                };
+                let label = if *case == base {
+                    format!("{case} (reference)")
+                } else {
+                    case.to_string()
+                };
                 let _ = writeln!(
                     w,
-                    "| {} | {case} | {:.3e} | {} | {:.3} (MB{hb}) | {:.2e} (MB{}) |",
+                    "| {} | {label} | {:.3e} | {} | {:.3} (MB{hb}) | {contact} |",
                     c.name,
                     r.asperity_power_w(),
-                    if ratio.is_finite() {
+                    if *case == base {
+                        "1".into()
+                    } else if ratio.is_finite() {
                         format!("{ratio:.3e}")
                     } else {
                         "–".into()
                     },
                     h * 1e6,
-                    cr.0,
-                    cr.1
                 );
             }
         }

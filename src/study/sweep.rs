@@ -395,7 +395,13 @@ impl SweepSpec {
         swept: &[usize],
     ) -> Result<Vec<usize>, StudyError> {
         let Some(list) = &self.map else {
-            return Ok(swept.iter().copied().take(2).collect());
+            // A grade is a panel row of its own, not a map axis.
+            return Ok(swept
+                .iter()
+                .copied()
+                .filter(|&i| opt.variables[i].name != "grade")
+                .take(2)
+                .collect());
         };
         let swept_names: Vec<&str> = swept
             .iter()
@@ -414,7 +420,7 @@ impl SweepSpec {
             let i = opt
                 .variables
                 .iter()
-                .position(|v| &v.name == name)
+                .position(|v| &v.name == name && v.name != "grade")
                 .filter(|i| swept.contains(i));
             match i {
                 Some(i) if !out.contains(&i) => out.push(i),
@@ -468,7 +474,14 @@ pub fn plan(study: &Study, seed: Option<u64>) -> Result<SweepPlan, StudyError> {
         .collect();
     let doe_err = |e: OptimizeError| invalid(study, "sweep", &spec.method, &e.to_string());
     let points = if spec.method == "full_factorial" {
-        full_factorial(&bounds, &spec.levels(study, swept.len())?).map_err(doe_err)?
+        let mut levels = spec.levels(study, swept.len())?;
+        // A grade takes each of its choices (its bounds are 0 and the last index).
+        for (l, &i) in levels.iter_mut().zip(&swept) {
+            if let Some(c) = &space.variables[i].choices {
+                *l = c.len();
+            }
+        }
+        full_factorial(&bounds, &levels).map_err(doe_err)?
     } else {
         let n = spec.samples.expect("validated") as usize;
         let seed = seed.or(spec.seed).unwrap_or(opt.seed);
@@ -484,12 +497,17 @@ pub fn plan(study: &Study, seed: Option<u64>) -> Result<SweepPlan, StudyError> {
                 .unwrap_or(0.5 * (v.lower + v.upper))
         })
         .collect();
+    let grade = space.variables.iter().position(|v| v.name == "grade");
     let designs = points
         .into_iter()
         .map(|p| {
             let mut x = base.clone();
             for (&i, v) in swept.iter().zip(p) {
                 x[i] = v;
+            }
+            // A grade is an index: snapped to the nearest choice.
+            if let Some(g) = grade {
+                x[g] = x[g].round();
             }
             x
         })
@@ -937,8 +955,19 @@ pub fn table(plan: &SweepPlan, rows: &[SweepRow]) -> Vec<Vec<String>> {
     header.extend(RESPONSES.iter().map(|s| s.to_string()));
     header.extend(["feasible", "status", "reason"].map(String::from));
     let mut out = vec![header];
+    let grades = plan.space.grade_variable();
     for r in rows {
-        let mut line: Vec<String> = r.x.iter().map(|&v| fmt_value(v)).collect();
+        let mut line: Vec<String> =
+            r.x.iter()
+                .enumerate()
+                .map(|(i, &v)| match &grades {
+                    // A grade as its name, not its index.
+                    Some((g, names)) if *g == i => names
+                        .get(v.max(0.0) as usize)
+                        .map_or_else(|| fmt_value(v), |n| n.to_string()),
+                    _ => fmt_value(v),
+                })
+                .collect();
         let (values, status, reason) = match &r.outcome {
             Outcome::Done(f) => (
                 vec![
@@ -987,15 +1016,43 @@ pub fn write_results(
         plan.fidelity()
     );
     let p = stage.path("sweep_maps.svg");
-    draw_maps(
-        &p,
-        &title,
-        plan,
-        &[MapRow {
-            label: &plan.space.case,
-            rows,
-        }],
-    )
+    // One row of panels per oil grade when the grade is swept, else one for the case.
+    let grade = plan
+        .space
+        .variables
+        .iter()
+        .position(|v| v.name == "grade")
+        .filter(|g| plan.swept.contains(g));
+    match (grade, plan.space.grade_variable()) {
+        (Some(g), Some((_, grades))) => {
+            let groups: Vec<(String, Vec<SweepRow>)> = grades
+                .iter()
+                .enumerate()
+                .map(|(k, gr)| {
+                    let rows = rows
+                        .iter()
+                        .filter(|r| r.x[g] == k as f64)
+                        .cloned()
+                        .collect();
+                    (format!("SAE {gr}"), rows)
+                })
+                .collect();
+            let map_rows: Vec<MapRow> = groups
+                .iter()
+                .map(|(label, rows)| MapRow { label, rows })
+                .collect();
+            draw_maps(&p, &title, plan, &map_rows)
+        }
+        _ => draw_maps(
+            &p,
+            &title,
+            plan,
+            &[MapRow {
+                label: &plan.space.case,
+                rows,
+            }],
+        ),
+    }
 }
 
 type Quantity = fn(&Responses) -> f64;
@@ -1441,7 +1498,70 @@ fn line_panel(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::study::default_optimization_study;
+    use crate::study::DEFAULT_ENGINE_STUDY;
+
+    /// The default engine with a two-variable space (clearance × roughness, the 15W40 oil)
+    /// and a 4 × 3 full factorial: the fixture of these tests.
+    fn default_optimization_study() -> String {
+        DEFAULT_ENGINE_STUDY.to_string()
+            + r#"
+[optimize]
+case = "15w40_t"
+min_h_min_um = 1.5
+max_p_max_mpa = 250.0
+population = 4
+generations = 2
+seed = 1
+
+[[optimize.variable]]
+name = "clearance_um"
+lower = 35.0
+upper = 80.0
+
+[[optimize.variable]]
+name = "roughness_um"
+lower = 0.2
+upper = 0.8
+
+[sweep]
+method = "full_factorial"
+levels = [4, 3]
+"#
+    }
+
+    #[test]
+    fn grade_sweeps_each_choice_and_is_not_a_map_axis() {
+        let s = Study::parse(
+            &crate::study::default_optimization_study(),
+            Path::new("default"),
+        )
+        .unwrap();
+        let p = plan(&s, None).unwrap();
+        // 5 grades × 4 clearances × 3 roughnesses; the grade takes the indices 0 to 4.
+        assert_eq!(p.designs.len(), 60);
+        let mut grades: Vec<f64> = p.designs.iter().map(|x| x[0]).collect();
+        grades.dedup();
+        assert_eq!(grades, vec![0.0, 1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(p.map, vec![1, 2]);
+        let t = table(&p, &rows_of(&p));
+        assert_eq!(t[1][0], "0W-16");
+        assert_eq!(t[60][0], "15W-40");
+        // The maps: one row of panels per grade.
+        let d = tmp("grade-maps");
+        let mut stage = crate::output::StagedOutput::new(&d).unwrap();
+        write_results(&mut stage, &s, &p, &rows_of(&p)).unwrap();
+        let dir = stage.commit().unwrap();
+        let svg = std::fs::read_to_string(dir.join("sweep_maps.svg")).unwrap();
+        for g in [
+            "SAE 0W-16",
+            "SAE 0W-20",
+            "SAE 5W-30",
+            "SAE 10W-30",
+            "SAE 15W-40",
+        ] {
+            assert!(svg.contains(g), "no panel row for {g}");
+        }
+    }
 
     /// The default optimization study with its `[sweep]` section replaced.
     fn study_with(sweep: &str) -> Result<Study, StudyError> {
