@@ -37,7 +37,7 @@ generations = 1
 seed = 7
 grid = "8x64"
 step_deg = 8.0
-max_cycles = 2
+max_cycles = 3
 
 [[optimize.variable]]
 name = "clearance_um"
@@ -143,7 +143,7 @@ generations = 1
 seed = 3
 grid = "8x64"
 step_deg = 8.0
-max_cycles = 2
+max_cycles = 3
 
 [[optimize.variable]]
 name = "grade"

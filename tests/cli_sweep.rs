@@ -41,7 +41,7 @@ min_h_min_um = {H_LIMIT_UM}
 max_p_max_mpa = 250.0
 grid = "8x64"
 step_deg = 8.0
-max_cycles = 2
+max_cycles = 3
 
 [[optimize.variable]]
 name = "clearance_um"

@@ -777,6 +777,14 @@ impl<'a> StudyProblem<'a> {
         for c in &self.study.conditions {
             let run = run_condition(self.study, c, case, &design, self.settings, &|_| {})
                 .map_err(|e| e.to_string())?;
+            // A cycle that has not repeated is not a result: its figures still carry the
+            // start-up transient (on coarse grids it moved h_min by 10 %).
+            if let Some(b) = run.bearings.iter().find(|b| !b.cycle.periodic) {
+                return Err(format!(
+                    "{}: MB{} not periodic after {} cycles (residual {:.1e})",
+                    c.name, b.bearing, b.cycle.summary.cycles, b.cycle.summary.periodicity_residual
+                ));
+            }
             let (h, b) = run.min_h_min();
             if h < critical.0 {
                 critical = (h, b, c.name.clone());
@@ -1059,6 +1067,26 @@ mod tests {
         match &e.status {
             crate::optimize::Status::Failed(r) => {
                 assert!(r.contains("15W-40") && r.contains("not simulated"), "{r}")
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(!e.is_feasible());
+    }
+
+    #[test]
+    fn a_cycle_that_has_not_repeated_is_a_failure_not_a_figure() {
+        // One cycle allowed: periodicity cannot be shown, so the design must fail with the
+        // reason (and be infeasible), not return the start-up cycle's figures.
+        let s = study(
+            "grid = \"8x64\"\nstep_deg = 8.0\nmax_cycles = 1\n[[optimize.variable]]\nname = \"clearance_um\"\nlower = 40.0\nupper = 60.0",
+        )
+        .unwrap();
+        let spec = s.optimize.as_ref().unwrap();
+        let p = StudyProblem::new(&s, spec, spec.explore_settings(&s));
+        let e = p.evaluate(&[50.0]);
+        match &e.status {
+            crate::optimize::Status::Failed(r) => {
+                assert!(r.contains("not periodic after 1 cycles"), "{r}")
             }
             other => panic!("{other:?}"),
         }

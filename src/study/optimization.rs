@@ -138,6 +138,8 @@ pub struct OptimizationOutcome {
     pub simulator_s: f64,
     /// Exploration and full-numerics fidelity labels.
     pub fidelity: (String, String),
+    /// Seed of the search.
+    pub seed: u64,
 }
 
 /// File beside the archive keeping each simulated design's detailed figures, so that a resumed
@@ -360,6 +362,7 @@ pub fn optimize(
             wall_s: start.elapsed().as_secs_f64(),
             simulator_s,
             fidelity: (explore_fid, full_fid),
+            seed: options.seed,
         },
         warnings,
     ))
@@ -682,8 +685,8 @@ fn report(
         .filter(|p| !p.evaluation.is_ok())
         .collect();
     r.push_str(&format!(
-        "NSGA-II (population {}, {} generations), seed {}; {} designs in the archive at the exploration fidelity `{}` ({} feasible, {} failed); {} new simulations this run ({} archive rows resumed); wall time {:.0} s, of which the simulator {:.0} s of thread time.\n\n",
-        spec.population, spec.generations, spec.seed, o.explored.len(), o.fidelity.0, feasible, failed.len(), o.simulations, o.resumed, o.wall_s, o.simulator_s
+        "NSGA-II (population {}, generations {}), seed {}; {} designs in the archive at the exploration fidelity `{}` ({} feasible, {} failed); {} new simulations this run ({} archive rows resumed); wall time {:.0} s, of which the simulator {:.0} s of thread time.\n\n",
+        spec.population, spec.generations, o.seed, o.explored.len(), o.fidelity.0, feasible, failed.len(), o.simulations, o.resumed, o.wall_s, o.simulator_s
     ));
     r.push_str(&format!(
         "Objectives: endurance-weighted friction power, hydraulic + asperity (minimise), and the worst cycle minimum film over all {} main bearings and {} conditions (maximise). Constraints: h_min ≥ {} µm, p_max ≤ {} MPa",
