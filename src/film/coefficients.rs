@@ -155,8 +155,9 @@ impl CoefficientTable {
         }
     }
 
-    /// Coefficients and derivatives at nominal gap h (m).
-    #[inline]
+    /// Coefficients and derivatives at nominal gap h (m). Always inlined: each call site
+    /// uses a few of the fields, and the interpolation of the others is then dropped.
+    #[inline(always)]
     pub fn eval(&self, h: f64) -> Coeffs {
         if self.closed_form {
             let c = self.exact.c;
@@ -176,11 +177,11 @@ impl CoefficientTable {
             };
         }
         let x = (h - self.h0) / self.dh;
-        let i = x.floor();
-        if !(i >= 0.0 && (i as usize) + 1 < self.nodes.len()) {
+        // x ≥ 0 here, so truncation is the floor (and cheaper than the libm call).
+        if !(x >= 0.0 && x < (self.nodes.len() - 1) as f64) {
             return self.direct(h);
         }
-        let i = i as usize;
+        let i = x as usize;
         let t = x - i as f64;
         let (a, b) = (&self.nodes[i], &self.nodes[i + 1]);
         // Cubic Hermite basis and its derivative.
@@ -214,6 +215,7 @@ impl CoefficientTable {
     }
 
     /// Outside the table: the exact model with central-difference derivatives.
+    #[inline(never)]
     fn direct(&self, h: f64) -> Coeffs {
         let eps = 1e-6 * self.exact.c;
         let v = self.exact.at(h);

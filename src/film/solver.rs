@@ -141,6 +141,11 @@ pub struct FilmSolver {
     z_f: Vec<f64>,
     // per-position coefficients (dimensionless)
     h_cell: Vec<f64>,
+    /// Asperity contact pressure (Pa) and its derivative in h (Pa/m) per cell at `h_cell`,
+    /// evaluated once per geometry update (the force, its linearization and the outputs all
+    /// use them).
+    pa_cell: Vec<f64>,
+    dpa_cell: Vec<f64>,
     /// Expected gap h_T/c per cell and its derivative per metre (transient term).
     ht_cell: Vec<f64>,
     dht_cell: Vec<f64>,
@@ -303,6 +308,8 @@ impl FilmSolver {
             z_c,
             z_f,
             h_cell: vec![0.0; n],
+            pa_cell: vec![0.0; n],
+            dpa_cell: vec![0.0; n],
             ht_cell: vec![0.0; n],
             dht_cell: vec![0.0; n],
             transient: None,
@@ -610,6 +617,9 @@ impl FilmSolver {
                 let dcell = delta.map_or(0.0, |d| d[idx]);
                 let h = gap(cc, sc, z) + dcell;
                 self.h_cell[idx] = h;
+                let (pa, dpa) = self.problem.contact.pressure_and_derivative(h, sigma);
+                self.pa_cell[idx] = pa;
+                self.dpa_cell[idx] = dpa;
                 let cc_h = table.eval(h);
                 self.ht_cell[idx] = cc_h.ht;
                 self.dht_cell[idx] = cc_h.dht;
@@ -1095,7 +1105,7 @@ impl FilmSolver {
                 let pc = p[c];
                 sol.hydro_force_n[0] += pc * cc * da;
                 sol.hydro_force_n[1] += pc * sc * da;
-                let (pa, _) = prob.contact.pressure_and_derivative(h, sigma);
+                let pa = self.pa_cell[c];
                 sol.asperity_force_n[0] += pa * cc * da;
                 sol.asperity_force_n[1] += pa * sc * da;
                 sol.moment_nm[0] += z * (pc + pa) * cc * da;
@@ -1212,9 +1222,7 @@ impl FilmSolver {
         self.tangent[..ncols * n].copy_from_slice(&self.rhs[..ncols * n]);
         self.tangent_cols = ncols;
         self.tangent_state = Some(*_st);
-        let prob = &self.problem;
         let da = g.radius_m * self.d_theta * g.length_m / nz as f64;
-        let sigma = self.surface.sigma_m();
         let mut jac = [[0.0; 4]; 4];
         for j in 0..nc {
             let (cc, sc) = (self.cos_c[j], self.sin_c[j]);
@@ -1222,7 +1230,7 @@ impl FilmSolver {
                 let c = j * nz + k;
                 let z = self.z_c[k];
                 let dp_du = self.dp_du(c);
-                let (_, dpa_dh) = prob.contact.pressure_and_derivative(self.h_cell[c], sigma);
+                let dpa_dh = self.dpa_cell[c];
                 let dhc = [-cc, -sc, -z * cc, -z * sc];
                 for s in 0..ncols {
                     let dp = dp_du * self.rhs[s * n + c] + dpa_dh * dhc[s];

@@ -238,11 +238,7 @@ impl FilmSolver {
                 let cell = j * nz + k;
                 let mut p = self.pressure_of(cell);
                 if sigma > 0.0 {
-                    p += self
-                        .problem
-                        .contact
-                        .pressure_and_derivative(self.h_cell[cell], sigma)
-                        .0;
+                    p += self.pa_cell[cell];
                 }
                 f[0] += p * cc * da;
                 f[1] += p * sc * da;
@@ -267,10 +263,7 @@ impl FilmSolver {
                 let cell = j * nz + kk;
                 let dp_du = self.dp_du(cell);
                 let dpa_dh = if sigma > 0.0 {
-                    self.problem
-                        .contact
-                        .pressure_and_derivative(self.h_cell[cell], sigma)
-                        .1
+                    self.dpa_cell[cell]
                 } else {
                     0.0
                 };
