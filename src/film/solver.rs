@@ -181,6 +181,9 @@ pub struct FilmSolver {
     krylov_estimate: f64,
     /// Most branch changes since the factorization with which the LU is still tried.
     flip_limit: usize,
+    /// BiCGSTAB iteration limit of the current solve (`KRYLOV_MAX`, or `STEP_KRYLOV_MAX`
+    /// during a bordered time step).
+    krylov_limit: usize,
     has_warm_start: bool,
     /// du/ds of the last solve with sensitivities (column-major, 4 columns) and the state it
     /// belongs to: a first-order predictor for the next warm start.
@@ -198,6 +201,13 @@ pub struct FilmSolver {
 const FACTOR_OVER_SOLVE: f64 = 12.0;
 /// BiCGSTAB iteration limit before falling back to a fresh factorization.
 const KRYLOV_MAX: usize = 6;
+/// The same limit inside a bordered time step ([`FilmSolver::solve_step`]): a stale LU that
+/// does not solve the current Jacobian in one preconditioned iteration is refactored there.
+/// Longer Krylov runs saved factorizations but cost more than they saved, because the step
+/// also applies the LU once for the position sensitivities and a stale LU there costs extra
+/// bordered iterations (cycles at 8 × 64, 12 × 120 and 24 × 240 with limits 6, 4, 3, 2, 1:
+/// 1 was the fastest on all three, BENCHMARKS.md "Session 10").
+const STEP_KRYLOV_MAX: usize = 1;
 
 /// How accurately a linear solve with the current Jacobian must be done.
 #[derive(Clone, Copy, Debug)]
@@ -335,6 +345,7 @@ impl FilmSolver {
             lu_values: vec![0.0; nnz],
             krylov_estimate: 1.0,
             flip_limit: MAX_FLIPS_FOR_REUSE,
+            krylov_limit: KRYLOV_MAX,
             has_warm_start: false,
             tangent: vec![0.0; 4 * n],
             tangent_cols: 0,
@@ -833,8 +844,8 @@ impl FilmSolver {
             };
             let b = faer::MatRef::from_column_major_slice(&self.rhs[..n * ncols], n, ncols);
             let x = MatMut::from_column_major_slice_mut(&mut self.x[..n * ncols], n, ncols);
-            let max_its =
-                ((refactor_cost / (2.0 * ncols as f64)).ceil() as usize).clamp(1, KRYLOV_MAX);
+            let max_its = ((refactor_cost / (2.0 * ncols as f64)).ceil() as usize)
+                .clamp(1, self.krylov_limit);
             let its = krylov::preconditioned_solve(
                 a,
                 precond,
