@@ -181,9 +181,9 @@ pub struct FilmSolver {
     krylov_estimate: f64,
     /// Most branch changes since the factorization with which the LU is still tried.
     flip_limit: usize,
-    /// BiCGSTAB iteration limit of the current solve (`KRYLOV_MAX`, or `STEP_KRYLOV_MAX`
-    /// during a bordered time step).
-    krylov_limit: usize,
+    /// A bordered time step is running: the stale LU is reused under the step's limits
+    /// (`STEP_KRYLOV_MAX`, `STEP_MAX_FLIPS`).
+    in_step: bool,
     has_warm_start: bool,
     /// du/ds of the last solve with sensitivities (column-major, 4 columns) and the state it
     /// belongs to: a first-order predictor for the next warm start.
@@ -208,6 +208,11 @@ const KRYLOV_MAX: usize = 6;
 /// bordered iterations (cycles at 8 × 64, 12 × 120 and 24 × 240 with limits 6, 4, 3, 2, 1:
 /// 1 was the fastest on all three, BENCHMARKS.md "Session 10").
 const STEP_KRYLOV_MAX: usize = 1;
+/// Inside a bordered time step the stale LU is tried only when no cell has changed branch
+/// since its factorization: with one iteration allowed, 197 of 231 attempts succeeded
+/// without flips and 10 of 444 with some (12 × 120 cycle), and a failed attempt costs two
+/// triangular solves before the refactorization anyway. Answers do not change.
+const STEP_MAX_FLIPS: usize = 0;
 
 /// How accurately a linear solve with the current Jacobian must be done.
 #[derive(Clone, Copy, Debug)]
@@ -345,7 +350,7 @@ impl FilmSolver {
             lu_values: vec![0.0; nnz],
             krylov_estimate: 1.0,
             flip_limit: MAX_FLIPS_FOR_REUSE,
-            krylov_limit: KRYLOV_MAX,
+            in_step: false,
             has_warm_start: false,
             tangent: vec![0.0; 4 * n],
             tangent_cols: 0,
@@ -817,7 +822,12 @@ impl FilmSolver {
             .zip(&self.u)
             .filter(|(b, u)| **b != (**u >= 0.0))
             .count();
-        let reusable = self.lu_ready && flips <= self.flip_limit;
+        let flip_limit = if self.in_step {
+            STEP_MAX_FLIPS
+        } else {
+            self.flip_limit
+        };
+        let reusable = self.lu_ready && flips <= flip_limit;
         let rel_tolerance = match how {
             SolveAccuracy::Stale if reusable => {
                 // One application of the stale inverse (chord step): enough for Newton
@@ -844,8 +854,13 @@ impl FilmSolver {
             };
             let b = faer::MatRef::from_column_major_slice(&self.rhs[..n * ncols], n, ncols);
             let x = MatMut::from_column_major_slice_mut(&mut self.x[..n * ncols], n, ncols);
-            let max_its = ((refactor_cost / (2.0 * ncols as f64)).ceil() as usize)
-                .clamp(1, self.krylov_limit);
+            let krylov_max = if self.in_step {
+                STEP_KRYLOV_MAX
+            } else {
+                KRYLOV_MAX
+            };
+            let max_its =
+                ((refactor_cost / (2.0 * ncols as f64)).ceil() as usize).clamp(1, krylov_max);
             let its = krylov::preconditioned_solve(
                 a,
                 precond,

@@ -77,9 +77,9 @@ impl FilmSolver {
                 allowed: "a transient started with begin_transient on a fixed feed".into(),
             });
         }
-        self.krylov_limit = super::STEP_KRYLOV_MAX;
+        self.in_step = true;
         let result = self.bordered_iterations(load_n, guess, inertia, force_scale, settings);
-        self.krylov_limit = super::KRYLOV_MAX;
+        self.in_step = false;
         if result.is_err() {
             if let Some(tr) = &self.transient {
                 self.u.copy_from_slice(&tr.u_accepted);
