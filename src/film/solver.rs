@@ -141,6 +141,11 @@ pub struct FilmSolver {
     z_f: Vec<f64>,
     // per-position coefficients (dimensionless)
     h_cell: Vec<f64>,
+    /// Asperity contact pressure (Pa) and its derivative in h (Pa/m) per cell at `h_cell`,
+    /// evaluated once per geometry update (the force, its linearization and the outputs all
+    /// use them).
+    pa_cell: Vec<f64>,
+    dpa_cell: Vec<f64>,
     /// Expected gap h_T/c per cell and its derivative per metre (transient term).
     ht_cell: Vec<f64>,
     dht_cell: Vec<f64>,
@@ -176,6 +181,9 @@ pub struct FilmSolver {
     krylov_estimate: f64,
     /// Most branch changes since the factorization with which the LU is still tried.
     flip_limit: usize,
+    /// A bordered time step is running: the stale LU is reused under the step's limits
+    /// (`STEP_KRYLOV_MAX`, `STEP_MAX_FLIPS`).
+    in_step: bool,
     has_warm_start: bool,
     /// du/ds of the last solve with sensitivities (column-major, 4 columns) and the state it
     /// belongs to: a first-order predictor for the next warm start.
@@ -193,6 +201,18 @@ pub struct FilmSolver {
 const FACTOR_OVER_SOLVE: f64 = 12.0;
 /// BiCGSTAB iteration limit before falling back to a fresh factorization.
 const KRYLOV_MAX: usize = 6;
+/// The same limit inside a bordered time step ([`FilmSolver::solve_step`]): a stale LU that
+/// does not solve the current Jacobian in one preconditioned iteration is refactored there.
+/// Longer Krylov runs saved factorizations but cost more than they saved, because the step
+/// also applies the LU once for the position sensitivities and a stale LU there costs extra
+/// bordered iterations (cycles at 8 × 64, 12 × 120 and 24 × 240 with limits 6, 4, 3, 2, 1:
+/// 1 was the fastest on all three, BENCHMARKS.md "Session 10").
+const STEP_KRYLOV_MAX: usize = 1;
+/// Inside a bordered time step the stale LU is tried only when no cell has changed branch
+/// since its factorization: with one iteration allowed, 197 of 231 attempts succeeded
+/// without flips and 10 of 444 with some (12 × 120 cycle), and a failed attempt costs two
+/// triangular solves before the refactorization anyway. Answers do not change.
+const STEP_MAX_FLIPS: usize = 0;
 
 /// How accurately a linear solve with the current Jacobian must be done.
 #[derive(Clone, Copy, Debug)]
@@ -303,6 +323,8 @@ impl FilmSolver {
             z_c,
             z_f,
             h_cell: vec![0.0; n],
+            pa_cell: vec![0.0; n],
+            dpa_cell: vec![0.0; n],
             ht_cell: vec![0.0; n],
             dht_cell: vec![0.0; n],
             transient: None,
@@ -328,6 +350,7 @@ impl FilmSolver {
             lu_values: vec![0.0; nnz],
             krylov_estimate: 1.0,
             flip_limit: MAX_FLIPS_FOR_REUSE,
+            in_step: false,
             has_warm_start: false,
             tangent: vec![0.0; 4 * n],
             tangent_cols: 0,
@@ -610,6 +633,9 @@ impl FilmSolver {
                 let dcell = delta.map_or(0.0, |d| d[idx]);
                 let h = gap(cc, sc, z) + dcell;
                 self.h_cell[idx] = h;
+                let (pa, dpa) = self.problem.contact.pressure_and_derivative(h, sigma);
+                self.pa_cell[idx] = pa;
+                self.dpa_cell[idx] = dpa;
                 let cc_h = table.eval(h);
                 self.ht_cell[idx] = cc_h.ht;
                 self.dht_cell[idx] = cc_h.dht;
@@ -796,7 +822,12 @@ impl FilmSolver {
             .zip(&self.u)
             .filter(|(b, u)| **b != (**u >= 0.0))
             .count();
-        let reusable = self.lu_ready && flips <= self.flip_limit;
+        let flip_limit = if self.in_step {
+            STEP_MAX_FLIPS
+        } else {
+            self.flip_limit
+        };
+        let reusable = self.lu_ready && flips <= flip_limit;
         let rel_tolerance = match how {
             SolveAccuracy::Stale if reusable => {
                 // One application of the stale inverse (chord step): enough for Newton
@@ -823,8 +854,13 @@ impl FilmSolver {
             };
             let b = faer::MatRef::from_column_major_slice(&self.rhs[..n * ncols], n, ncols);
             let x = MatMut::from_column_major_slice_mut(&mut self.x[..n * ncols], n, ncols);
+            let krylov_max = if self.in_step {
+                STEP_KRYLOV_MAX
+            } else {
+                KRYLOV_MAX
+            };
             let max_its =
-                ((refactor_cost / (2.0 * ncols as f64)).ceil() as usize).clamp(1, KRYLOV_MAX);
+                ((refactor_cost / (2.0 * ncols as f64)).ceil() as usize).clamp(1, krylov_max);
             let its = krylov::preconditioned_solve(
                 a,
                 precond,
@@ -1095,7 +1131,7 @@ impl FilmSolver {
                 let pc = p[c];
                 sol.hydro_force_n[0] += pc * cc * da;
                 sol.hydro_force_n[1] += pc * sc * da;
-                let (pa, _) = prob.contact.pressure_and_derivative(h, sigma);
+                let pa = self.pa_cell[c];
                 sol.asperity_force_n[0] += pa * cc * da;
                 sol.asperity_force_n[1] += pa * sc * da;
                 sol.moment_nm[0] += z * (pc + pa) * cc * da;
@@ -1212,9 +1248,7 @@ impl FilmSolver {
         self.tangent[..ncols * n].copy_from_slice(&self.rhs[..ncols * n]);
         self.tangent_cols = ncols;
         self.tangent_state = Some(*_st);
-        let prob = &self.problem;
         let da = g.radius_m * self.d_theta * g.length_m / nz as f64;
-        let sigma = self.surface.sigma_m();
         let mut jac = [[0.0; 4]; 4];
         for j in 0..nc {
             let (cc, sc) = (self.cos_c[j], self.sin_c[j]);
@@ -1222,7 +1256,7 @@ impl FilmSolver {
                 let c = j * nz + k;
                 let z = self.z_c[k];
                 let dp_du = self.dp_du(c);
-                let (_, dpa_dh) = prob.contact.pressure_and_derivative(self.h_cell[c], sigma);
+                let dpa_dh = self.dpa_cell[c];
                 let dhc = [-cc, -sc, -z * cc, -z * sc];
                 for s in 0..ncols {
                     let dp = dp_du * self.rhs[s * n + c] + dpa_dh * dhc[s];

@@ -77,7 +77,9 @@ impl FilmSolver {
                 allowed: "a transient started with begin_transient on a fixed feed".into(),
             });
         }
+        self.in_step = true;
         let result = self.bordered_iterations(load_n, guess, inertia, force_scale, settings);
+        self.in_step = false;
         if result.is_err() {
             if let Some(tr) = &self.transient {
                 self.u.copy_from_slice(&tr.u_accepted);
@@ -238,11 +240,7 @@ impl FilmSolver {
                 let cell = j * nz + k;
                 let mut p = self.pressure_of(cell);
                 if sigma > 0.0 {
-                    p += self
-                        .problem
-                        .contact
-                        .pressure_and_derivative(self.h_cell[cell], sigma)
-                        .0;
+                    p += self.pa_cell[cell];
                 }
                 f[0] += p * cc * da;
                 f[1] += p * sc * da;
@@ -267,10 +265,7 @@ impl FilmSolver {
                 let cell = j * nz + kk;
                 let dp_du = self.dp_du(cell);
                 let dpa_dh = if sigma > 0.0 {
-                    self.problem
-                        .contact
-                        .pressure_and_derivative(self.h_cell[cell], sigma)
-                        .1
+                    self.dpa_cell[cell]
                 } else {
                     0.0
                 };
