@@ -349,7 +349,9 @@ pub fn optimize(
         .rev()
         .take(calls_explore + calls_full)
         .map(|r| r.evaluation.wall_s)
-        .sum();
+        .sum::<f64>()
+        + 0.0; // an empty sum is −0.0
+
     Ok((
         OptimizationOutcome {
             front,
