@@ -1195,6 +1195,11 @@ fn optimize_study(a: &OptimizeArgs) -> Result<()> {
             bar.set_position(done as u64);
             bar.set_message(format!("feasible {feasible} best friction {best_w:.1} W"));
         }
+        Stage::Refine { iterations } => {
+            bar.set_message(format!(
+                "refining the best design (≤ {iterations} Nelder–Mead iterations)"
+            ));
+        }
         Stage::Sensitivity { planned } => {
             bar.set_message(format!("sensitivities ({planned} designs)"));
         }

@@ -38,6 +38,7 @@ seed = 7
 grid = "8x64"
 step_deg = 8.0
 max_cycles = 3
+refine_iterations = 3
 
 [[optimize.variable]]
 name = "clearance_um"
@@ -86,14 +87,34 @@ fn optimize_writes_a_feasible_front_and_resumes_without_recomputing() {
     run();
     let archive = std::fs::read(out.join("evaluations.csv")).unwrap();
     let evals = rows(&out.join("evaluations.csv"));
-    // One archive row per evaluation: the 4 of the search, then up to 2 per variable for the
-    // sensitivities around the recommended design (fewer when a neighbour is already known).
+    // One archive row per evaluation: the 4 of the search, up to 2 per variable for the
+    // sensitivities around the search's best design, and the Nelder–Mead refinement's (its
+    // simplex of 3, then at most 3 per iteration).
     assert!(
-        (5..=8).contains(&evals.len()),
+        (5..=20).contains(&evals.len()),
         "{} archive rows",
         evals.len()
     );
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    // The refinement never ends worse than its feasible start: its best penalised cost is at
+    // most the start's friction, so a feasible best has at most the start's friction.
+    assert!(report.contains("## Local refinement"), "{report}");
+    let line = report
+        .lines()
+        .find(|l| l.starts_with("Best found:"))
+        .expect("a refined design");
+    if line.ends_with(", feasible.") {
+        let pct: f64 = line
+            .split(" W (")
+            .nth(1)
+            .unwrap()
+            .split(" %")
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(pct <= 0.0, "{line}");
+    }
     assert!(report.contains("## Sensitivities"), "{report}");
     for v in ["| clearance_um |", "| roughness_um |"] {
         assert!(report.contains(v), "no sensitivity row {v}");

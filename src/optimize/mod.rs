@@ -280,6 +280,34 @@ impl<P: Problem> Problem for EpsilonConstraint<P> {
     }
 }
 
+/// A problem on narrower bounds, e.g. with some variables fixed (`lower == upper`): the local
+/// methods then move only the others. Evaluations are the inner problem's.
+#[derive(Debug, Clone)]
+pub struct Restricted<P> {
+    /// The problem.
+    pub problem: P,
+    /// Bounds inside the problem's.
+    pub bounds: Vec<Bounds>,
+}
+
+impl<P: Problem> Problem for Restricted<P> {
+    fn bounds(&self) -> &[Bounds] {
+        &self.bounds
+    }
+    fn n_objectives(&self) -> usize {
+        self.problem.n_objectives()
+    }
+    fn n_constraints(&self) -> usize {
+        self.problem.n_constraints()
+    }
+    fn evaluate(&self, x: &[f64]) -> Evaluation {
+        self.problem.evaluate(x)
+    }
+    fn snap(&self, x: &mut [f64]) {
+        self.problem.snap(x)
+    }
+}
+
 /// Errors at the boundary of the optimization module: bad settings or problem data, and
 /// archive I/O. Numerical outcomes (no convergence, infeasible) are statuses in the results.
 #[derive(Debug, thiserror::Error)]

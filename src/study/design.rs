@@ -179,6 +179,10 @@ pub struct OptimizeSpec {
     /// Front designs re-evaluated at the confirmation fidelity (`--confirm` overrides).
     #[serde(default)]
     pub confirm: usize,
+    /// Nelder–Mead iterations refining the search's best design (grade fixed, friction
+    /// minimised under the constraints, exact penalty), 0 for none.
+    #[serde(default)]
+    pub refine_iterations: u64,
     /// Confirmation grid (default: the study's `[numerics]` grid).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub confirm_grid: Option<String>,
@@ -445,6 +449,13 @@ impl OptimizeSpec {
                 "optimize.generations".into(),
                 self.generations.to_string(),
                 "1 to 1000",
+            ));
+        }
+        if self.refine_iterations > 1000 {
+            return Err(inv(
+                "optimize.refine_iterations".into(),
+                self.refine_iterations.to_string(),
+                "0 to 1000",
             ));
         }
         if self.confirm > 1000 {

@@ -14,9 +14,10 @@ use super::design::{
 };
 use super::Study;
 use crate::optimize::archive::{canonical_design, Archive, ArchiveLayout, Archived};
+use crate::optimize::local::{nelder_mead, NelderMeadSettings};
 use crate::optimize::nsga2::{nsga2_with_observer, Nsga2Settings};
 use crate::optimize::pareto::non_dominated;
-use crate::optimize::{OptimizeError, Point, Problem};
+use crate::optimize::{Bounds, EpsilonConstraint, OptimizeError, Point, Problem, Restricted};
 use crate::output::{scatter_plot, OutputError, Series, StagedOutput};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -58,6 +59,11 @@ pub enum Stage {
         feasible: usize,
         /// Lowest feasible friction power, W.
         best_w: f64,
+    },
+    /// Nelder–Mead refinement of the search's best design (`iterations` at most).
+    Refine {
+        /// Iteration limit.
+        iterations: u64,
     },
     /// Sensitivity evaluations around the recommended design (`planned` in all).
     Sensitivity {
@@ -111,21 +117,44 @@ pub struct Sensitivity {
     pub failed: Option<String>,
 }
 
+/// The local refinement of the search's best design.
+#[derive(Clone, Debug)]
+pub struct Refinement {
+    /// Where it started (the search's lowest-friction feasible design).
+    pub start: DesignResult,
+    /// The best design it found (its figures), if it found one that could be simulated.
+    pub best: Option<DesignResult>,
+    /// Nelder–Mead iterations and problem evaluations (archive hits included).
+    pub iterations: u64,
+    /// Problem evaluations.
+    pub evaluations: u64,
+    /// Whether the simplex converged (else the iteration limit stopped it).
+    pub converged: bool,
+    /// How it ended.
+    pub reason: String,
+}
+
 /// Everything `lubeopt optimize` found.
 #[derive(Debug)]
 pub struct OptimizationOutcome {
     /// Feasible non-dominated designs over the whole archive at the exploration fidelity, by
     /// friction power.
     pub front: Vec<DesignResult>,
-    /// Front designs (the first `confirm` by friction) re-evaluated at full numerics, with the
-    /// index of their front design; a failed confirmation carries its reason.
+    /// Front designs re-evaluated at full numerics (`confirm` of them spread along the front,
+    /// the lowest-friction one first), with the index of their front design; a failed
+    /// confirmation carries its reason.
     pub confirmed: Vec<(usize, Result<DesignResult, String>)>,
+    /// Every design confirmed at the full-numerics fidelity so far (earlier runs included).
+    pub confirmed_all: Vec<DesignResult>,
     /// Lowest-friction feasible design per grade choice (one entry when there is no grade
     /// variable), at the exploration fidelity.
     pub per_grade: Vec<(String, Option<DesignResult>)>,
     /// Sensitivities around the search's lowest-friction feasible design (the recommendation
     /// unless a neighbour of the sensitivity step beat it).
     pub sensitivities: Vec<Sensitivity>,
+    /// Nelder–Mead refinement, when `refine_iterations > 0` and the search found a feasible
+    /// design.
+    pub refinement: Option<Refinement>,
     /// Every evaluation at the exploration fidelity: design, objectives, feasible, failure.
     pub explored: Vec<Point>,
     /// New simulations of this run (search + sensitivity + confirmation).
@@ -249,14 +278,25 @@ pub fn optimize(
         .iter()
         .min_by(|a, b| a.evaluation.objectives[0].total_cmp(&b.evaluation.objectives[0]))
         .and_then(|p| details(&archived, &p.x).ok());
-    let sensitivities = match centre {
+    let sensitivities = match &centre {
         Some(c) => {
             progress(Stage::Sensitivity {
                 planned: 2 * spec.variables.len(),
             });
-            sensitivities(&archived, spec, &c, &details)
+            sensitivities(&archived, spec, c, &details)
         }
         None => Vec::new(),
+    };
+    // Nelder–Mead from the same design, friction under the constraints, grade held: a
+    // deterministic sequence, so a re-run finds every design in the archive.
+    let refinement = match &centre {
+        Some(c) if spec.refine_iterations > 0 => {
+            progress(Stage::Refine {
+                iterations: spec.refine_iterations,
+            });
+            Some(refine(&archived, spec, c, &details)?)
+        }
+        _ => None,
     };
     // The front over the whole archive at this fidelity.
     let explored_points = |a: &Archive| -> Vec<Point> {
@@ -320,7 +360,20 @@ pub fn optimize(
     if n_confirm > 0 {
         progress(Stage::Confirm { planned: n_confirm });
     }
-    let confirmed: Vec<(usize, Result<DesignResult, String>)> = (0..n_confirm)
+    // Spread along the front (its lowest-friction end first): designs at the exploration's
+    // constraint edge may fail at full numerics, the others show how much margin that costs.
+    let picks: Vec<usize> = match n_confirm {
+        0 => Vec::new(),
+        1 => vec![0],
+        k => {
+            let mut v: Vec<usize> = (0..k)
+                .map(|j| (j * (front.len() - 1) + (k - 1) / 2) / (k - 1))
+                .collect();
+            v.dedup();
+            v
+        }
+    };
+    let confirmed: Vec<(usize, Result<DesignResult, String>)> = picks
         .into_par_iter()
         .map(|i| {
             let e = archived_full.evaluate(&front[i].x);
@@ -332,6 +385,23 @@ pub fn optimize(
         })
         .collect();
     let calls_full = archived_full.calls();
+    // Every design ever confirmed at this fidelity (this run's and earlier runs'), with its
+    // figures where they are known (this run or the figures file).
+    let confirmed_all: Vec<DesignResult> = archived_full
+        .archive()
+        .records()
+        .iter()
+        .filter(|r| r.fidelity == full_fid && r.evaluation.is_ok())
+        .filter_map(|r| {
+            let f = archived_problem(&archived_full).details(&r.x)?;
+            Some(DesignResult {
+                x: r.x.clone(),
+                margins: archived_problem(&archived_full).margins(&f),
+                figures: f,
+                fidelity: full_fid.clone(),
+            })
+        })
+        .collect();
     let (full, archive) = archived_full.into_parts()?;
     figures_out.extend(
         full.all_details()
@@ -358,6 +428,8 @@ pub fn optimize(
             confirmed,
             per_grade,
             sensitivities,
+            refinement,
+            confirmed_all,
             explored: explored_points(&archive),
             simulations: calls_explore + calls_full,
             resumed,
@@ -466,6 +538,52 @@ fn sensitivities<'a>(
             s
         })
         .collect()
+}
+
+/// Nelder–Mead on friction with the problem's margins (exact penalty), the grade fixed at the
+/// start's choice.
+fn refine<'a>(
+    archived: &Archived<StudyProblem<'a>>,
+    spec: &OptimizeSpec,
+    start: &DesignResult,
+    details: &Details<'_, 'a>,
+) -> Result<Refinement, OptimizeError> {
+    let bounds: Vec<Bounds> = spec
+        .variables
+        .iter()
+        .zip(&start.x)
+        .map(|(v, &x)| {
+            if v.name == "grade" {
+                Bounds::new(x, x)
+            } else {
+                Bounds::new(v.lower, v.upper)
+            }
+        })
+        .collect();
+    let single = EpsilonConstraint::new(archived, 0, Vec::new())?;
+    let problem = Restricted {
+        problem: single,
+        bounds,
+    };
+    let settings = NelderMeadSettings {
+        max_iterations: spec.refine_iterations,
+        restarts: 0,
+        ..Default::default()
+    };
+    let r = nelder_mead(&problem, &start.x, &settings)?;
+    let best = if r.f.is_finite() {
+        details(archived, &canonical_design(&r.x)).ok()
+    } else {
+        None
+    };
+    Ok(Refinement {
+        start: start.clone(),
+        best,
+        iterations: r.iterations,
+        evaluations: r.evaluations,
+        converged: r.converged,
+        reason: r.reason,
+    })
 }
 
 /// Axis label of a variable name: `clearance_um` → `clearance_um (µm)`.
@@ -742,6 +860,28 @@ fn report(
                     Err(e) => r.push_str(&format!("Its confirmation at full numerics failed: {e}.\n\n")),
                 }
             }
+            // What a designer should take: the lowest-friction design that full numerics
+            // confirm as feasible.
+            let sure = o
+                .confirmed_all
+                .iter()
+                .filter(|c| c.feasible())
+                .min_by(|a, b| a.figures.friction_power_w.total_cmp(&b.figures.friction_power_w));
+            match sure {
+                Some(c) => r.push_str(&format!(
+                    "**Recommended, feasible at full numerics (`{}`):** {} — {:.1} W, worst film {:.3} µm at MB{} in `{}` (margin {:.3} µm), p_max {:.1} MPa.\n\n",
+                    o.fidelity.1,
+                    design_text(problem, spec, &c.x),
+                    c.figures.friction_power_w,
+                    c.figures.min_h_min_um,
+                    c.figures.critical_bearing,
+                    c.figures.critical_condition,
+                    c.margins[0],
+                    c.figures.max_p_max_mpa
+                )),
+                None if !o.confirmed_all.is_empty() => r.push_str("**No confirmed design is feasible at full numerics**: the exploration grid over-predicts the film near the limit; confirm more designs (`--confirm N`) or raise `min_h_min_um` for the search.\n\n"),
+                None => {}
+            }
             r.push_str("Worst film per main bearing (over all conditions) of this design:\n\n| bearing | worst h_min µm | margin µm | condition |\n|---|---|---|---|\n");
             for (i, (h, c)) in f.bearing_h_min_um.iter().zip(&f.bearing_condition).enumerate() {
                 r.push_str(&format!(
@@ -804,6 +944,33 @@ fn report(
         r.push_str("\nA variable whose Δ friction and Δ h_min have opposite signs trades friction against film; one where both improve together is at its bound in the recommendation for a reason worth checking.\n\n");
     }
 
+    if let Some(f) = &o.refinement {
+        r.push_str(&format!(
+            "## Local refinement (Nelder–Mead, grade held, exact penalty on the constraints)\n\nFrom the search's best design ({}: {:.1} W, worst film {:.3} µm), {} iterations and {} evaluations ({}; {}).\n\n",
+            design_text(problem, spec, &f.start.x),
+            f.start.figures.friction_power_w,
+            f.start.figures.min_h_min_um,
+            f.iterations,
+            f.evaluations,
+            if f.converged { "converged" } else { "stopped by the iteration limit" },
+            f.reason
+        ));
+        match &f.best {
+            Some(b) => r.push_str(&format!(
+                "Best found: {} — {:.1} W ({:+.2} %), worst film {:.3} µm, {}.\n\n",
+                design_text(problem, spec, &b.x),
+                b.figures.friction_power_w,
+                100.0 * (b.figures.friction_power_w / f.start.figures.friction_power_w - 1.0),
+                b.figures.min_h_min_um,
+                if b.feasible() {
+                    "feasible"
+                } else {
+                    "infeasible"
+                }
+            )),
+            None => r.push_str("No design of the refinement could be simulated.\n\n"),
+        }
+    }
     r.push_str(&format!(
         "## Pareto front ({} feasible non-dominated designs at `{}`)\n\n| design | friction W | hydraulic W | asperity W | worst h_min µm | p_max MPa | critical |\n|---|---|---|---|---|---|---|\n",
         o.front.len(),
@@ -843,7 +1010,7 @@ fn report(
             100.0 * ok.iter().map(f).sum::<f64>() / ok.len().max(1) as f64
         };
         r.push_str(&format!(
-            "\n## Confirmed at full numerics (`{}`)\n\n{} of the first {} front designs confirmed, {} still feasible. Full numerics against exploration: friction {:+.1} % on average (range {:+.1} to {:+.1} %), worst film {:+.1} % on average.\n\n| design | friction W | worst h_min µm | feasible |\n|---|---|---|---|\n",
+            "\n## Confirmed at full numerics (`{}`)\n\n{} of {} front designs (spread along the front) confirmed, {} still feasible. Full numerics against exploration: friction {:+.1} % on average (range {:+.1} to {:+.1} %), worst film {:+.1} % on average.\n\n| design | friction W | worst h_min µm | feasible |\n|---|---|---|---|\n",
             o.fidelity.1,
             ok.len(),
             o.confirmed.len(),
