@@ -3,15 +3,14 @@
 //! Pareto set (feasible and non-dominated within the archive) and the report, and a rerun that
 //! resumes from the archive without simulating again.
 
+mod common;
+
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::process::Command;
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("lubeopt-cli-opt-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::tmp("cli-opt", name)
 }
 
 fn rows(p: &std::path::Path) -> Vec<HashMap<String, String>> {
@@ -26,7 +25,7 @@ fn rows(p: &std::path::Path) -> Vec<HashMap<String, String>> {
 }
 
 fn study() -> String {
-    engine_one_condition()
+    common::engine_one_condition("1400rpm", "tiny-opt")
         + r#"
 [optimize]
 case = "15w40_t"
@@ -50,23 +49,6 @@ name = "roughness_um"
 lower = 0.3
 upper = 0.6
 "#
-}
-
-/// The default engine at its 1400 rpm condition only (time share 100 %).
-fn engine_one_condition() -> String {
-    let mut out = String::new();
-    for (i, block) in lubeopt::study::DEFAULT_ENGINE_STUDY
-        .split("[[condition]]")
-        .enumerate()
-    {
-        if i == 0 {
-            out.push_str(block);
-        } else if block.contains("\"1400rpm\"") {
-            out.push_str("[[condition]]");
-            out.push_str(&block.replace("time_share_pct = 34.38", "time_share_pct = 100.0"));
-        }
-    }
-    out.replace("name = \"default-engine\"", "name = \"tiny-opt\"")
 }
 
 #[test]
@@ -153,7 +135,7 @@ fn oil_grade_is_a_discrete_variable_inside_sae_j300() {
     // clearance and roughness; no film limit to speak of, so every design is feasible.
     std::fs::write(
         &file,
-        engine_one_condition()
+        common::engine_one_condition("1400rpm", "tiny-opt")
             + r#"
 [optimize]
 case = "15w40_t"

@@ -3,6 +3,8 @@
 //! of a whole sweep, shards merged into the same result with no design lost or repeated, a
 //! rerun that simulates nothing, and bad input (exit code 2 naming the field).
 
+mod common;
+
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -11,28 +13,13 @@ use std::sync::OnceLock;
 const H_LIMIT_UM: f64 = 2.5;
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("lubeopt-cli-sweep-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::tmp("cli-sweep", name)
 }
 
 /// The default engine with only its 1900 rpm condition, an [optimize] design space at the
 /// tiny fidelity and the given [sweep] section.
 fn study_text(sweep: &str) -> String {
-    let mut out = String::new();
-    for (i, block) in lubeopt::study::DEFAULT_ENGINE_STUDY
-        .split("[[condition]]")
-        .enumerate()
-    {
-        if i == 0 {
-            out.push_str(block);
-        } else if block.contains("\"1900rpm\"") {
-            out.push_str("[[condition]]");
-            out.push_str(&block.replace("time_share_pct = 38.74", "time_share_pct = 100.0"));
-        }
-    }
-    out.replace("name = \"default-engine\"", "name = \"tiny\"")
+    common::engine_one_condition("1900rpm", "tiny")
         + &format!(
             r#"
 [optimize]

@@ -1,0 +1,36 @@
+//! Helpers shared by the CLI tests: scratch folders and small studies built from the embedded
+//! default engine.
+
+use std::path::PathBuf;
+
+/// An empty scratch folder `lubeopt-<prefix>-<name>-<pid>` in the system temp dir.
+pub fn tmp(prefix: &str, name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("lubeopt-{prefix}-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The default engine study renamed `name`, with only its `condition` (e.g. `"1400rpm"`), at a
+/// time share of 100 %.
+pub fn engine_one_condition(condition: &str, name: &str) -> String {
+    let mut out = String::new();
+    for (i, block) in lubeopt::study::DEFAULT_ENGINE_STUDY
+        .split("[[condition]]")
+        .enumerate()
+    {
+        if i == 0 {
+            out.push_str(block);
+        } else if block.contains(&format!("\"{condition}\"")) {
+            out.push_str("[[condition]]");
+            for line in block.split_inclusive('\n') {
+                if line.starts_with("time_share_pct") {
+                    out.push_str("time_share_pct = 100.0\n");
+                } else {
+                    out.push_str(line);
+                }
+            }
+        }
+    }
+    out.replace("name = \"default-engine\"", &format!("name = \"{name}\""))
+}
