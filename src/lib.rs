@@ -8,6 +8,7 @@
 //! - [`cycle`]: one bearing through engine cycles of a load diagram until periodic.
 //! - [`engine`]: engine geometry, slider-crank forces, cylinder pressure, determinate loads.
 //! - [`crankshaft`]: the flexible crankshaft as a Timoshenko beam, Craig–Bampton reduction.
+//! - [`crank_train`]: the reduced crankshaft on its main-bearing films over engine cycles.
 //! - [`study`]: study files, runs of operating conditions, result writers.
 //! - [`endurance`]: endurance-cycle weighting over operating conditions.
 //! - [`optimize`]: generic optimizers (NSGA-II, SQP, Nelder–Mead), designs of experiments and
@@ -16,6 +17,7 @@
 //! Everything inside the library is SI; engineering units appear only at the I/O boundary.
 #![warn(missing_docs)]
 
+pub mod crank_train;
 pub mod crankshaft;
 pub mod cycle;
 pub mod endurance;

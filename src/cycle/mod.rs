@@ -61,6 +61,10 @@ pub struct StepRecord {
     pub load_n: [f64; 2],
     /// Journal centre [ex, ey], m.
     pub eccentricity_m: [f64; 2],
+    /// Journal tilt [de_x/dz, de_y/dz] (m/m; zero for an aligned journal).
+    pub tilt: [f64; 2],
+    /// Film moment about the mid-plane [Mx, My], N·m (see [`FilmSolution::moment_nm`]).
+    pub moment_nm: [f64; 2],
     /// Minimum film thickness, m.
     pub h_min_m: f64,
     /// Angle of the minimum film, degrees.
@@ -416,11 +420,14 @@ fn clamp_inside(s: JournalState, c: f64, sigma: f64) -> JournalState {
     }
 }
 
-fn record(crank: f64, w: [f64; 2], st: &JournalState, s: &FilmSolution) -> StepRecord {
+/// The record of one step from its journal state and film solution (`w`: the applied load).
+pub(crate) fn record(crank: f64, w: [f64; 2], st: &JournalState, s: &FilmSolution) -> StepRecord {
     StepRecord {
         crank_angle_deg: crank,
         load_n: w,
         eccentricity_m: [st.ex_m, st.ey_m],
+        tilt: [st.tilt_x, st.tilt_y],
+        moment_nm: s.moment_nm,
         h_min_m: s.h_min_m,
         h_min_angle_deg: s.h_min_theta_rad.to_degrees(),
         p_max_pa: s.p_max_pa,
@@ -434,7 +441,8 @@ fn record(crank: f64, w: [f64; 2], st: &JournalState, s: &FilmSolution) -> StepR
     }
 }
 
-fn summarize(
+/// The summary of one cycle's steps (`dt`: step length, s).
+pub(crate) fn summarize(
     steps: &[StepRecord],
     dt: f64,
     cycles: usize,

@@ -179,6 +179,24 @@ pub fn throw_force(e: &Engine, alpha: f64, omega: f64, p_pa: f64) -> [f64; 2] {
     ]
 }
 
+/// The force on every throw's pin at crank angle `theta_deg` of cylinder 1 (throw k belongs to
+/// cylinder k + 1; [`throw_force`] for each at its own crank angle from its firing TDC).
+/// `pressure(cylinder, deg)` gives the gauge pressure (Pa) at that cylinder's own angle in
+/// [0, 720).
+pub fn throw_forces(
+    e: &Engine,
+    omega: f64,
+    pressure: &impl Fn(usize, f64) -> f64,
+    theta_deg: f64,
+) -> Vec<[f64; 2]> {
+    (1..=e.cylinders())
+        .map(|cyl| {
+            let a_deg = (theta_deg - e.firing_offset_deg(cyl)).rem_euclid(720.0);
+            throw_force(e, a_deg.to_radians(), omega, pressure(cyl, a_deg))
+        })
+        .collect()
+}
+
 /// Statically determinate main-bearing loads over 720° (n + 1 bearings for n throws, each
 /// throw at mid-span): bearing j carries half of throw j−1 and half of throw j. `pressure`
 /// gives each cylinder's gauge pressure (Pa) at its own crank angle (degrees from firing TDC,
@@ -200,12 +218,7 @@ pub fn determinate_bearing_loads(
         .collect();
     for i in 0..steps {
         let theta = i as f64 * step_deg;
-        let mut throws = vec![[0.0; 2]; n];
-        for (k, t) in throws.iter_mut().enumerate() {
-            let cyl = k + 1;
-            let a_deg = (theta - e.firing_offset_deg(cyl)).rem_euclid(720.0);
-            *t = throw_force(e, a_deg.to_radians(), omega, pressure(cyl, a_deg));
-        }
+        let throws = throw_forces(e, omega, &pressure, theta);
         for (j, d) in out.iter_mut().enumerate() {
             let mut f = [0.0; 2];
             for (k, t) in throws.iter().enumerate() {

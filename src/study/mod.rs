@@ -11,6 +11,7 @@ pub mod design;
 pub mod optimization;
 pub mod report;
 pub mod run;
+pub mod shaft;
 pub mod sweep;
 pub mod thermal;
 pub mod write;
@@ -266,6 +267,9 @@ pub struct Study {
     /// Trade-off sweep (`lubeopt sweep`) over the `[optimize]` design space.
     #[serde(default)]
     pub sweep: Option<sweep::SweepSpec>,
+    /// The crankshaft of the coupled load model (`[crankshaft]`; defaults otherwise).
+    #[serde(default)]
+    pub crankshaft: shaft::CrankshaftSpec,
     /// Where the file was read from (for relative paths and messages).
     #[serde(skip)]
     pub origin: PathBuf,
@@ -639,6 +643,7 @@ impl Study {
                 "shares summing to 100 % (±0.5), or all zero",
             ));
         }
+        self.validate_crankshaft()?;
         Ok(())
     }
 

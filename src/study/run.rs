@@ -1,20 +1,26 @@
 //! Simulating operating conditions of a study: main-bearing loads from the crank train, then
 //! every main bearing through engine cycles until periodic, the bearings in parallel (rayon).
 //!
-//! Load model: the statically determinate split (each throw's force halved between its two
-//! neighbouring main bearings, the paper's simple-beam check). The coupled flexible-crankshaft
-//! model is not wired in yet and is refused with a clear message. Counterweights are
-//! neglected (as in `engine/`), the bearings are aligned (no journal tilt), the housing is
-//! rigid and each film isothermal at its temperature: supply + the condition's given rise, or
-//! the rise of a global heat balance per bearing (`[thermal]`, see [`super::thermal`]),
-//! iterated on the balance grid before the bearing's run at the study's numerics.
+//! Load models (`numerics.load_model`):
+//! - `determinate`: each throw's force halved between its two neighbouring main bearings (the
+//!   paper's simple-beam check); each bearing runs its own cycles, journals aligned;
+//! - `coupled`: the flexible crankshaft (`[crankshaft]`, Craig–Bampton reduced) on the seven
+//!   films, one Newton solve over all journal translations and tilts per step
+//!   ([`crate::crank_train`]); the loads are whatever the shaft and films share out.
+//!
+//! Counterweights are neglected (as in `engine/`), the housing is rigid and each film
+//! isothermal at its temperature: supply + the condition's given rise, or the rise of a global
+//! heat balance per bearing (`[thermal]`, see [`super::thermal`]), iterated on the balance
+//! grid with the determinate loads (for either load model) before the run at the study's
+//! numerics.
 
 use super::thermal::{
     solve_heat_balance, BalancePoint, HeatBalance, HeatBalanceError, ThermalModel,
 };
 use super::{Condition, DesignOverrides, LoadModel, OilCase, Study, StudyError};
+use crate::crank_train::{run_crank_train, CrankTrainResult, CrankTrainSettings};
 use crate::cycle::{run_cycles, CycleError, CycleResult, CycleSettings, LoadDiagram};
-use crate::engine::determinate_bearing_loads;
+use crate::engine::{determinate_bearing_loads, throw_forces};
 use crate::film::{FilmPattern, FilmSettings, FilmSolver, Grid};
 use rayon::prelude::*;
 use std::f64::consts::PI;
@@ -68,6 +74,15 @@ pub enum RunError {
         /// What failed.
         #[source]
         source: CycleError,
+    },
+    /// The coupled crank train failed.
+    #[error("crank train at {condition}: {source}")]
+    CrankTrain {
+        /// Condition name.
+        condition: String,
+        /// What failed.
+        #[source]
+        source: crate::crank_train::CrankTrainError,
     },
     /// A bearing's heat balance has no answer.
     #[error("main bearing {bearing} at {condition} ({case}): {source}")]
@@ -167,14 +182,10 @@ pub fn mean_contact_ratio(c: &CycleResult) -> f64 {
     c.steps.iter().map(|s| s.contact_ratio).sum::<f64>() / n
 }
 
-/// The main-bearing load diagrams of a condition (bearing frame), sampled every 0.5°.
+/// The statically determinate main-bearing load diagrams of a condition (bearing frame),
+/// sampled every 0.5° — the loads of `load_model = "determinate"`, and those the heat balance
+/// of either load model uses.
 pub fn bearing_loads(study: &Study, condition: &Condition) -> Result<Vec<LoadDiagram>, RunError> {
-    if study.numerics.load_model == LoadModel::Coupled {
-        return Err(RunError::NotAvailable(format!(
-            "{}: numerics.load_model = \"coupled\" (flexible crankshaft on the seven films) is not available yet; use \"determinate\"",
-            study.origin.display()
-        )));
-    }
     let engine = study.engine();
     let trace = study.pressure_trace(condition)?;
     let omega = condition.speed_rpm * PI / 30.0;
@@ -234,93 +245,126 @@ pub fn run_condition(
         ..Default::default()
     };
     let given_c = condition.oil_temperature_c + condition.temperature_rise_c;
-    let bearings: Vec<BearingRun> = loads
-        .into_par_iter()
+    let fail = |bearing: usize, source: CycleError| RunError::Bearing {
+        bearing,
+        condition: condition.name.clone(),
+        case: case.name.clone(),
+        source,
+    };
+    let film_settings = FilmSettings {
+        keep_fields: false,
+        ..Default::default()
+    };
+    let film_error = |e| CycleError::Film {
+        crank_deg: 0.0,
+        cycle: 0,
+        source: e,
+    };
+    // The film temperature per bearing: given, or the heat balance on the balance grid (with
+    // the determinate loads for either load model).
+    let temperatures: Vec<(f64, Option<HeatBalance>)> = loads
+        .par_iter()
         .enumerate()
         .map(|(i, load)| {
             let bearing = i + 1;
-            let fail = |source: CycleError| RunError::Bearing {
+            let Some(bp) = &balance_pattern else {
+                return Ok((given_c, None));
+            };
+            let oil = study.oil(case, design);
+            let hb = solve_heat_balance(
+                condition.oil_temperature_c,
+                condition.temperature_rise_c,
+                thermal,
+                |t| {
+                    let problem = study.bearing_problem_at(
+                        bearing,
+                        condition,
+                        case,
+                        design,
+                        thermal.balance_grid(),
+                        t,
+                    );
+                    let mut solver =
+                        FilmSolver::new(problem, bp.clone(), film_settings).map_err(film_error)?;
+                    let r = run_cycles(&mut solver, load, balance_settings, |_| {})?;
+                    Ok(BalancePoint {
+                        power_w: r.summary.mean_hydraulic_power_w + r.summary.mean_asperity_power_w,
+                        flow_m3_s: r.summary.mean_edge_flow_m3_s,
+                        density_kg_m3: oil.density_kg_m3(t),
+                    })
+                },
+            )
+            .map_err(|source| RunError::Thermal {
                 bearing,
                 condition: condition.name.clone(),
                 case: case.name.clone(),
-                source,
-            };
-            let film_settings = FilmSettings {
-                keep_fields: false,
-                ..Default::default()
-            };
-            // The film temperature: given, or the heat balance on the balance grid.
-            let heat_balance = match &balance_pattern {
-                None => None,
-                Some(bp) => {
-                    let oil = study.oil(case, design);
-                    let hb = solve_heat_balance(
-                        condition.oil_temperature_c,
-                        condition.temperature_rise_c,
-                        thermal,
-                        |t| {
-                            let problem = study.bearing_problem_at(
-                                bearing,
-                                condition,
-                                case,
-                                design,
-                                thermal.balance_grid(),
-                                t,
-                            );
-                            let mut solver = FilmSolver::new(problem, bp.clone(), film_settings)
-                                .map_err(|e| CycleError::Film {
-                                    crank_deg: 0.0,
-                                    cycle: 0,
-                                    source: e,
-                                })?;
-                            let r = run_cycles(&mut solver, &load, balance_settings, |_| {})?;
-                            Ok(BalancePoint {
-                                power_w: r.summary.mean_hydraulic_power_w
-                                    + r.summary.mean_asperity_power_w,
-                                flow_m3_s: r.summary.mean_edge_flow_m3_s,
-                                density_kg_m3: oil.density_kg_m3(t),
-                            })
-                        },
-                    )
-                    .map_err(|source| RunError::Thermal {
-                        bearing,
-                        condition: condition.name.clone(),
-                        case: case.name.clone(),
-                        source: Box::new(source),
-                    })?;
-                    Some(hb)
-                }
-            };
-            let film_temperature_c = heat_balance.map_or(given_c, |h| h.film_temperature_c);
-            let problem = study.bearing_problem_at(
-                bearing,
-                condition,
-                case,
-                design,
-                settings.grid,
-                film_temperature_c,
-            );
-            let clearance_m = problem.geometry.clearance_m;
-            let mut solver =
-                FilmSolver::new(problem, pattern.clone(), film_settings).map_err(|e| {
-                    fail(CycleError::Film {
-                        crank_deg: 0.0,
-                        cycle: 0,
-                        source: e,
-                    })
-                })?;
-            let cycle =
-                run_cycles(&mut solver, &load, cycle_settings, |f| report(i, f)).map_err(fail)?;
-            Ok(BearingRun {
-                bearing,
-                load,
-                cycle,
-                clearance_m,
-                film_temperature_c,
-                heat_balance,
-            })
+                source: Box::new(source),
+            })?;
+            Ok((hb.film_temperature_c, Some(hb)))
         })
         .collect::<Result<_, RunError>>()?;
+    let solver_of = |i: usize| -> Result<FilmSolver, RunError> {
+        let problem = study.bearing_problem_at(
+            i + 1,
+            condition,
+            case,
+            design,
+            settings.grid,
+            temperatures[i].0,
+        );
+        FilmSolver::new(problem, pattern.clone(), film_settings)
+            .map_err(|e| fail(i + 1, film_error(e)))
+    };
+    let bearing_run =
+        |i: usize, load: LoadDiagram, cycle: CycleResult, solver: &FilmSolver| BearingRun {
+            bearing: i + 1,
+            load,
+            cycle,
+            clearance_m: solver.problem().geometry.clearance_m,
+            film_temperature_c: temperatures[i].0,
+            heat_balance: temperatures[i].1,
+        };
+    let bearings: Vec<BearingRun> = match study.numerics.load_model {
+        LoadModel::Determinate => loads
+            .into_par_iter()
+            .enumerate()
+            .map(|(i, load)| {
+                let mut solver = solver_of(i)?;
+                let cycle = run_cycles(&mut solver, &load, cycle_settings, |f| report(i, f))
+                    .map_err(|e| fail(i + 1, e))?;
+                Ok(bearing_run(i, load, cycle, &solver))
+            })
+            .collect::<Result<_, RunError>>()?,
+        LoadModel::Coupled => {
+            let mut solvers: Vec<FilmSolver> = (0..nb)
+                .into_par_iter()
+                .map(solver_of)
+                .collect::<Result<_, RunError>>()?;
+            let train = run_coupled(study, condition, settings, &mut solvers, &|f| {
+                for i in 0..nb {
+                    report(i, f)
+                }
+            })?;
+            train
+                .bearings
+                .into_iter()
+                .zip(&solvers)
+                .enumerate()
+                .map(|(i, (cycle, solver))| {
+                    let load = LoadDiagram {
+                        crank_deg: cycle
+                            .steps
+                            .iter()
+                            .map(|r| r.crank_angle_deg % 720.0)
+                            .collect(),
+                        force_n: cycle.steps.iter().map(|r| r.load_n).collect(),
+                        moment_nm: Some(cycle.steps.iter().map(|r| r.moment_nm).collect()),
+                    };
+                    bearing_run(i, load, cycle, solver)
+                })
+                .collect()
+        }
+    };
     progress(1.0);
     Ok(ConditionRun {
         condition: condition.name.clone(),
@@ -332,5 +376,35 @@ pub fn run_condition(
             / bearings.len().max(1) as f64,
         bearings,
         wall_s: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// The coupled load model: the study's reduced crankshaft on the seven films
+/// ([`crate::crank_train`]), one Newton solve over all journal DOFs per step.
+fn run_coupled(
+    study: &Study,
+    condition: &Condition,
+    settings: RunSettings,
+    solvers: &mut [FilmSolver],
+    progress: &(dyn Fn(f64) + Sync),
+) -> Result<CrankTrainResult, RunError> {
+    let shaft = study.reduced_crankshaft()?;
+    let engine = study.engine();
+    let trace = study.pressure_trace(condition)?;
+    let omega = condition.speed_rpm * PI / 30.0;
+    let pressure = |_: usize, deg: f64| trace.at(deg);
+    let pins = |deg: f64| throw_forces(&engine, omega, &pressure, deg);
+    let train_settings = CrankTrainSettings {
+        step_deg: settings.step_deg,
+        max_cycles: settings.max_cycles,
+        periodicity_tolerance: settings.periodicity,
+        shaft_inertia: study.crankshaft.shaft_inertia,
+        ..Default::default()
+    };
+    run_crank_train(&shaft, solvers, &pins, omega, train_settings, progress).map_err(|e| {
+        RunError::CrankTrain {
+            condition: condition.name.clone(),
+            source: e,
+        }
     })
 }

@@ -1,0 +1,873 @@
+//! The crank train: the Craig–Bampton reduced crankshaft carried by its main-journal supports
+//! (oil films, or linear springs for checks), integrated implicitly over crank angle with one
+//! Newton solve per step over all journal DOFs — translations and tilts — until the whole train
+//! repeats from cycle to cycle.
+//!
+//! This module owns that coupling: the shaft's equation of motion in reduced coordinates, the
+//! step loop, the train's periodicity and force balance. It knows the shaft only as a
+//! [`ReducedCrankshaft`], the bearings only through [`JournalSupport`], and the engine only as
+//! a function giving the pin forces at a crank angle. It must not know studies, oils or
+//! optimizers.
+//!
+//! # Model
+//!
+//! With q the reduced coordinates (journal DOFs first, then modal amplitudes), per step n → n+1
+//! of length Δt (paper eqs. 5–7 with the films as the boundary forces):
+//!
+//! ```text
+//!   M̄ (q − 2qₙ + qₙ₋₁)/Δt² + K̄ q + Σⱼ Gⱼᵀ Fⱼ(Gⱼ q) = f̄(t),     f̄ = Tᵀ P (pin forces)
+//! ```
+//!
+//! where Gⱼ picks journal j's state [e_x, e_y, γ_x, γ_y] (at a hinged journal γ is the mean of
+//! the two sides, and the film moment is shared between them) and Fⱼ = [F_x, F_y, M_x, M_y] is
+//! what the journal puts on its support at the end of the step — for a film, the implicit
+//! (BDF2) step of the mass-conserving Reynolds equation, so squeeze and cavitation history are
+//! in it. The modal rows carry no support force and are linear, so they are eliminated exactly
+//! (a Schur complement built once per step length); Newton runs on the journal DOFs only, with
+//! the Jacobian K̄_S + Σ GᵀJⱼG from the supports' sensitivities, a backtracking line search, and
+//! the supports solved in parallel (rayon). A step whose Newton fails is retaken in 4, then 16
+//! sub-steps from the same old levels, then 64.
+//!
+//! The bearing housings are rigid and on one straight line (their centres at the origin of
+//! each film's frame); the film's z runs along the shaft's z (MB1 → MB7). The shaft's second
+//! time derivative is the same backward difference as a single bearing's journal mass
+//! ([`crate::cycle`]): first order, and it damps the fixed-interface modes (kHz, far above the
+//! load harmonics) rather than resolving them. Gravity, gyroscopic moments and torsion are
+//! neglected (see [`crate::crankshaft`]).
+
+mod support;
+
+pub use support::{JournalSupport, LinearSupport};
+
+use crate::crankshaft::{NodeDofs, ReducedCrankshaft};
+use crate::cycle::{record, summarize, CycleResult, StepRecord};
+use crate::film::{FilmError, FilmSolution, JournalState};
+use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// Settings of the crank-train run, with defaults.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CrankTrainSettings {
+    /// Crank-angle step, degrees (divides 720).
+    pub step_deg: f64,
+    /// Most cycles (720° CA each).
+    pub max_cycles: usize,
+    /// Periodicity tolerance: every journal's position (and edge displacement from its tilt)
+    /// at the cycle start repeats within this fraction of its clearance.
+    pub periodicity_tolerance: f64,
+    /// Force tolerance of each step's balance, relative to the largest pin force of the cycle
+    /// (moments: that force times the bearing width).
+    pub force_tolerance: f64,
+    /// Newton iterations per step before the step is retaken in sub-steps.
+    pub max_newton: usize,
+    /// Include the shaft's inertia (M̄ q̈); off: quasi-static shaft.
+    pub shaft_inertia: bool,
+    /// The run starts from centred journals and an unloaded shaft and ramps the pin forces
+    /// up smoothly over this many degrees of the first cycle (0: full loads from the start,
+    /// with the journals at rest under their rigid-support loads).
+    pub ramp_deg: f64,
+}
+
+impl Default for CrankTrainSettings {
+    fn default() -> Self {
+        Self {
+            step_deg: 4.0,
+            max_cycles: 8,
+            periodicity_tolerance: 1e-3,
+            force_tolerance: 1e-5,
+            max_newton: 30,
+            shaft_inertia: true,
+            ramp_deg: 180.0,
+        }
+    }
+}
+
+/// The forces on the whole shaft at one step (bearing frame, N).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct BalanceRecord {
+    /// Crank angle at the end of the step within the cycle, degrees.
+    pub crank_angle_deg: f64,
+    /// Σ pin forces.
+    pub pin_force_n: [f64; 2],
+    /// Σ forces the journals put on their supports.
+    pub support_force_n: [f64; 2],
+    /// The shaft's inertia force, d(momentum)/dt = Σ m ü over the shaft.
+    pub shaft_inertia_n: [f64; 2],
+}
+
+impl BalanceRecord {
+    /// |Σ pins − Σ supports − inertia|, N: zero at an exact balance.
+    pub fn imbalance_n(&self) -> f64 {
+        let d = |k: usize| self.pin_force_n[k] - self.support_force_n[k] - self.shaft_inertia_n[k];
+        d(0).hypot(d(1))
+    }
+}
+
+/// Result of a crank-train run to periodicity.
+#[derive(Clone, Debug, Default)]
+pub struct CrankTrainResult {
+    /// Per main bearing (MB1 first): the steps and summary of the last cycle; each step's load
+    /// is the force the journal put on the bearing.
+    pub bearings: Vec<CycleResult>,
+    /// Per step of the last cycle: the forces on the whole shaft.
+    pub balance: Vec<BalanceRecord>,
+    /// Cycles run.
+    pub cycles: usize,
+    /// Largest change of a journal's state at the cycle start between the last two cycles,
+    /// in clearances.
+    pub periodicity_residual: f64,
+    /// Whether the periodicity tolerance was reached.
+    pub periodic: bool,
+    /// Newton iterations over the last cycle.
+    pub newton_iterations: usize,
+    /// Support solves (all bearings) over the last cycle.
+    pub support_solves: usize,
+    /// Steps of the last cycle retaken in sub-steps.
+    pub substepped_steps: usize,
+    /// Wall time in support solves over the whole run, s.
+    pub support_wall_s: f64,
+    /// Wall time of the whole run, s.
+    pub wall_s: f64,
+}
+
+/// Errors of a crank-train run.
+#[derive(Debug, thiserror::Error)]
+pub enum CrankTrainError {
+    /// A setting or input is out of range.
+    #[error("invalid crank-train input `{field}` = {value}: allowed {allowed}")]
+    Invalid {
+        /// Field.
+        field: &'static str,
+        /// Value.
+        value: f64,
+        /// Allowed range.
+        allowed: String,
+    },
+    /// A support failed where no fallback was left.
+    #[error("main bearing {bearing} at crank angle {crank_deg:.1}° of cycle {cycle}: {source}")]
+    Support {
+        /// Bearing (1-based).
+        bearing: usize,
+        /// Crank angle, degrees.
+        crank_deg: f64,
+        /// Cycle (1-based).
+        cycle: usize,
+        /// The support's error.
+        #[source]
+        source: FilmError,
+    },
+    /// The step's Newton iteration found no balance, in full and in sub-steps.
+    #[error("no force balance of the crank train at crank angle {crank_deg:.1}° of cycle {cycle}: {reason}")]
+    NotConverged {
+        /// Crank angle, degrees.
+        crank_deg: f64,
+        /// Cycle (1-based).
+        cycle: usize,
+        /// Why.
+        reason: String,
+    },
+    /// The shaft's step matrix is singular.
+    #[error("crank train: {0}")]
+    Singular(String),
+}
+
+/// How journal j's state is read from the boundary coordinates: per state component
+/// [e_x, e_y, γ_x, γ_y], up to two (index, weight) pairs.
+#[derive(Clone, Copy, Debug)]
+struct JournalMap([[(usize, f64); 2]; 4]);
+
+impl JournalMap {
+    fn new(d: &NodeDofs) -> Self {
+        let tilt = |k: usize| {
+            if d.is_hinged() {
+                [(d.tilt_left[k], 0.5), (d.tilt_right[k], 0.5)]
+            } else {
+                [(d.tilt_left[k], 1.0), (d.tilt_left[k], 0.0)]
+            }
+        };
+        Self([
+            [(d.ux, 1.0), (d.ux, 0.0)],
+            [(d.uy, 1.0), (d.uy, 0.0)],
+            tilt(0),
+            tilt(1),
+        ])
+    }
+
+    fn state(&self, q: &DVector<f64>) -> JournalState {
+        let v = |k: usize| self.0[k].iter().map(|&(i, w)| w * q[i]).sum::<f64>();
+        JournalState {
+            ex_m: v(0),
+            ey_m: v(1),
+            tilt_x: v(2),
+            tilt_y: v(3),
+        }
+    }
+
+    /// Writes `s` into q (at a hinged journal both sides take the tilt).
+    fn set(&self, q: &mut DVector<f64>, s: &JournalState) {
+        let v = s.to_array();
+        for (k, pairs) in self.0.iter().enumerate() {
+            for &(i, w) in pairs {
+                if w != 0.0 {
+                    q[i] = v[k];
+                }
+            }
+        }
+    }
+
+    /// r += Gᵀ f.
+    fn add_force(&self, r: &mut DVector<f64>, f: [f64; 4]) {
+        for (k, pairs) in self.0.iter().enumerate() {
+            for &(i, w) in pairs {
+                r[i] += w * f[k];
+            }
+        }
+    }
+
+    /// a += Gᵀ J G.
+    fn add_jacobian(&self, a: &mut DMatrix<f64>, jac: &[[f64; 4]; 4]) {
+        for (k, rows) in self.0.iter().enumerate() {
+            for (l, cols) in self.0.iter().enumerate() {
+                for &(i, wi) in rows {
+                    for &(c, wc) in cols {
+                        a[(i, c)] += wi * wc * jac[k][l];
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The shaft's step equations for one step length, with the modal rows eliminated:
+/// A = K̄ + a·M̄ (a = 1/Δt², or 0 for a quasi-static shaft), boundary block S = A_bb − P A_mb
+/// with P = A_bm A_mm⁻¹.
+struct StepSystem {
+    a: f64,
+    s: DMatrix<f64>,
+    p: DMatrix<f64>,
+    amm_inv: DMatrix<f64>,
+    amb: DMatrix<f64>,
+}
+
+impl StepSystem {
+    fn new(shaft: &ReducedCrankshaft, a: f64) -> Result<Self, CrankTrainError> {
+        let (nb, nm) = (shaft.n_boundary, shaft.n_modes);
+        let full = &shaft.k + &shaft.m * a;
+        let abb = full.view((0, 0), (nb, nb)).into_owned();
+        let abm = full.view((0, nb), (nb, nm)).into_owned();
+        let amb = full.view((nb, 0), (nm, nb)).into_owned();
+        let amm = full.view((nb, nb), (nm, nm)).into_owned();
+        let amm_inv = if nm == 0 {
+            DMatrix::zeros(0, 0)
+        } else {
+            amm.cholesky()
+                .ok_or_else(|| {
+                    CrankTrainError::Singular("modal block K̄ + M̄/Δt² not definite".into())
+                })?
+                .inverse()
+        };
+        let p = &abm * &amm_inv;
+        let s = abb - &p * &amb;
+        Ok(Self {
+            a,
+            s,
+            p,
+            amm_inv,
+            amb,
+        })
+    }
+
+    /// g = f̄ − a·M̄(−2qₙ + qₙ₋₁): the right-hand side of A q + GᵀF = g.
+    fn rhs(
+        &self,
+        shaft: &ReducedCrankshaft,
+        f: &DVector<f64>,
+        qn: &DVector<f64>,
+        qnm1: &DVector<f64>,
+    ) -> DVector<f64> {
+        if self.a == 0.0 {
+            return f.clone();
+        }
+        f - &shaft.m * ((qnm1 - qn * 2.0) * self.a)
+    }
+
+    /// The boundary right-hand side g_b − P g_m.
+    fn boundary_rhs(&self, g: &DVector<f64>) -> DVector<f64> {
+        let nb = self.s.nrows();
+        let gb = g.rows(0, nb).into_owned();
+        if self.p.ncols() == 0 {
+            return gb;
+        }
+        gb - &self.p * g.rows(nb, self.p.ncols())
+    }
+
+    /// The full q from the boundary part: η = A_mm⁻¹(g_m − A_mb q_b).
+    fn full(&self, g: &DVector<f64>, qb: &DVector<f64>) -> DVector<f64> {
+        let (nb, nm) = (self.s.nrows(), self.amm_inv.nrows());
+        let mut q = DVector::zeros(nb + nm);
+        q.rows_mut(0, nb).copy_from(qb);
+        if nm > 0 {
+            let eta = &self.amm_inv * (g.rows(nb, nm) - &self.amb * qb);
+            q.rows_mut(nb, nm).copy_from(&eta);
+        }
+        q
+    }
+}
+
+/// The run's fixed data: shaft, maps, scales.
+struct Train<'a> {
+    shaft: &'a ReducedCrankshaft,
+    maps: Vec<JournalMap>,
+    /// Per journal: clearance, width.
+    scales: Vec<(f64, f64)>,
+    /// Largest pin force over the cycle, N.
+    force_scale: f64,
+    tolerance: f64,
+    max_newton: usize,
+    inertia: bool,
+    pins: &'a (dyn Fn(f64) -> Vec<[f64; 2]> + Sync),
+    /// Load ramp of the first cycle, degrees (0: none).
+    ramp_deg: f64,
+}
+
+/// One step's outcome.
+struct Step {
+    qb: DVector<f64>,
+    q: DVector<f64>,
+    sols: Vec<FilmSolution>,
+    newton: usize,
+    solves: usize,
+    /// The supports have accepted it already (sub-steps).
+    accepted: bool,
+}
+
+/// Why a step's Newton stopped.
+enum StepFailure {
+    Support(usize, FilmError),
+    Stalled(String),
+}
+
+impl Train<'_> {
+    /// The pin forces at crank angle `deg` from the start of the run (ramped in the first
+    /// `ramp_deg` by a smooth step 3s² − 2s³).
+    fn pin_forces(&self, deg: f64) -> Vec<[f64; 2]> {
+        let mut f = (self.pins)(deg.rem_euclid(720.0));
+        if deg < self.ramp_deg {
+            let s = deg / self.ramp_deg;
+            let w = s * s * (3.0 - 2.0 * s);
+            f.iter_mut().for_each(|x| {
+                x[0] *= w;
+                x[1] *= w;
+            });
+        }
+        f
+    }
+
+    fn states(&self, qb: &DVector<f64>) -> Vec<JournalState> {
+        self.maps.iter().map(|m| m.state(qb)).collect()
+    }
+
+    fn respond_all<S: JournalSupport>(
+        &self,
+        supports: &mut [S],
+        qb: &DVector<f64>,
+        wall: &mut f64,
+    ) -> Result<Vec<FilmSolution>, StepFailure> {
+        let states = self.states(qb);
+        let t = Instant::now();
+        let out: Vec<Result<FilmSolution, FilmError>> = supports
+            .par_iter_mut()
+            .zip(states.par_iter())
+            .map(|(s, st)| s.respond(st))
+            .collect();
+        *wall += t.elapsed().as_secs_f64();
+        out.into_iter()
+            .enumerate()
+            .map(|(j, r)| r.map_err(|e| StepFailure::Support(j, e)))
+            .collect()
+    }
+
+    /// Keeps every journal's state admissible for its support.
+    fn clamp<S: JournalSupport>(&self, supports: &[S], qb: &mut DVector<f64>) {
+        for (m, s) in self.maps.iter().zip(supports) {
+            let st = m.state(qb);
+            let a = s.admissible(st);
+            if a != st {
+                m.set(qb, &a);
+            }
+        }
+    }
+
+    /// Boundary residual S q_b + Σ GᵀF − h, its scaled max-norm (≤ 1: converged) and scaled
+    /// 2-norm (the line search's merit).
+    fn residual(
+        &self,
+        sys: &StepSystem,
+        h: &DVector<f64>,
+        qb: &DVector<f64>,
+        sols: &[FilmSolution],
+    ) -> (DVector<f64>, f64, f64) {
+        let mut r = &sys.s * qb - h;
+        for (m, s) in self.maps.iter().zip(sols) {
+            m.add_force(
+                &mut r,
+                [s.force_n[0], s.force_n[1], s.moment_nm[0], s.moment_nm[1]],
+            );
+        }
+        let (mut worst, mut sum): (f64, f64) = (0.0, 0.0);
+        for (m, &(_, width)) in self.maps.iter().zip(&self.scales) {
+            for (k, pairs) in m.0.iter().enumerate() {
+                let scale = if k < 2 { 1.0 } else { width };
+                for &(i, w) in pairs {
+                    if w != 0.0 {
+                        let x = r[i] / (self.tolerance * self.force_scale * scale);
+                        worst = worst.max(x.abs());
+                        sum += x * x;
+                    }
+                }
+            }
+        }
+        (r, worst, sum.sqrt())
+    }
+
+    /// One implicit step of length Δt (system `sys`) ending at crank angle `crank_deg`, from
+    /// old levels qₙ, qₙ₋₁, starting Newton at `guess`.
+    #[allow(clippy::too_many_arguments)]
+    fn step<S: JournalSupport>(
+        &self,
+        supports: &mut [S],
+        sys: &StepSystem,
+        crank_deg: f64,
+        qn: &DVector<f64>,
+        qnm1: &DVector<f64>,
+        guess: DVector<f64>,
+        wall: &mut f64,
+    ) -> Result<Step, StepFailure> {
+        let nb = self.shaft.n_boundary;
+        let f = self
+            .shaft
+            .load_vector(&self.pin_forces(crank_deg))
+            .map_err(|e| StepFailure::Stalled(e.to_string()))?;
+        let g = sys.rhs(self.shaft, &f, qn, qnm1);
+        let h = sys.boundary_rhs(&g);
+        let mut solves = 0;
+        // From the guess, and from the last position if the supports refuse the guess.
+        let mut qb = guess.rows(0, nb).into_owned();
+        self.clamp(supports, &mut qb);
+        let mut sols = match self.respond_all(supports, &qb, wall) {
+            Ok(s) => s,
+            Err(_) => {
+                qb = qn.rows(0, nb).into_owned();
+                solves += supports.len();
+                self.respond_all(supports, &qb, wall)?
+            }
+        };
+        solves += supports.len();
+        let (mut r, mut norm, mut merit) = self.residual(sys, &h, &qb, &sols);
+        let mut newton = 0;
+        while norm > 1.0 {
+            if newton == self.max_newton {
+                return Err(StepFailure::Stalled(format!(
+                    "{} Newton iterations, residual {:.2e} of the force tolerance",
+                    newton, norm
+                )));
+            }
+            newton += 1;
+            if crate::film::tracing() {
+                eprintln!("crank train {crank_deg:.1}°: Newton {newton}, residual {norm:.3e}");
+                for (j, st) in self.states(&qb).iter().enumerate() {
+                    let m = &self.maps[j];
+                    eprintln!(
+                        "  MB{} residual F = ({:.3e}, {:.3e}) N, M = ({:.3e}, {:.3e}) N·m",
+                        j + 1,
+                        r[m.0[0][0].0],
+                        r[m.0[1][0].0],
+                        r[m.0[2][0].0],
+                        r[m.0[3][0].0]
+                    );
+                    let f = sols[j].force_n;
+                    eprintln!(
+                        "  MB{} e = ({:.2}, {:.2}) µm, tilt = ({:.2e}, {:.2e}), F = ({:.0}, {:.0}) N, M = ({:.1}, {:.1}) N·m",
+                        j + 1,
+                        st.ex_m * 1e6,
+                        st.ey_m * 1e6,
+                        st.tilt_x,
+                        st.tilt_y,
+                        f[0],
+                        f[1],
+                        sols[j].moment_nm[0],
+                        sols[j].moment_nm[1]
+                    );
+                }
+            }
+            let mut jac = sys.s.clone();
+            for (m, s) in self.maps.iter().zip(&sols) {
+                let Some(sens) = s.sensitivities else {
+                    return Err(StepFailure::Stalled(
+                        "a support gave no sensitivities".into(),
+                    ));
+                };
+                m.add_jacobian(&mut jac, &sens.jacobian);
+            }
+            let dq = jac
+                .lu()
+                .solve(&(-&r))
+                .ok_or_else(|| StepFailure::Stalled("singular Newton matrix".into()))?;
+            if crate::film::tracing() {
+                let d: Vec<String> = self
+                    .maps
+                    .iter()
+                    .map(|m| {
+                        let st = m.state(&dq);
+                        format!(
+                            "({:.1}, {:.1}; {:.1e}, {:.1e})",
+                            st.ex_m * 1e6,
+                            st.ey_m * 1e6,
+                            st.tilt_x,
+                            st.tilt_y
+                        )
+                    })
+                    .collect();
+                eprintln!("  Newton step (µm; tilt): {}", d.join(" "));
+            }
+            // Trust region: no journal edge moves more than a quarter of its clearance per
+            // iteration (the films stiffen by orders of magnitude into contact, so a full step
+            // from far away lands deep in the asperities).
+            let mut lambda: f64 = 1.0;
+            for (m, &(c, w)) in self.maps.iter().zip(&self.scales) {
+                let d = m.state(&dq);
+                let edge = d.ex_m.hypot(d.ey_m) + 0.5 * w * d.tilt_x.hypot(d.tilt_y);
+                if edge > 0.25 * c {
+                    lambda = lambda.min(0.25 * c / edge);
+                }
+            }
+            // Backtracking: accept the first step length that lowers the residual.
+            loop {
+                let mut trial = &qb + &dq * lambda;
+                self.clamp(supports, &mut trial);
+                solves += supports.len();
+                if let Ok(s) = self.respond_all(supports, &trial, wall) {
+                    let (rt, nt, mt) = self.residual(sys, &h, &trial, &s);
+                    if mt < merit {
+                        if crate::film::tracing() {
+                            eprintln!("  accepted λ = {lambda:.3e}, merit {merit:.3e} → {mt:.3e}");
+                        }
+                        qb = trial;
+                        sols = s;
+                        r = rt;
+                        norm = nt;
+                        merit = mt;
+                        break;
+                    }
+                }
+                lambda *= 0.5;
+                if lambda < 1e-3 {
+                    return Err(StepFailure::Stalled(format!(
+                        "no decrease of the residual along the Newton step (at {:.2e} of the tolerance)",
+                        norm
+                    )));
+                }
+            }
+        }
+        let q = sys.full(&g, &qb);
+        Ok(Step {
+            qb,
+            q,
+            sols,
+            newton,
+            solves,
+            accepted: false,
+        })
+    }
+}
+
+/// Runs the crank train through cycles until periodic.
+///
+/// `shaft`: the reduced crankshaft (journal j carried by `supports[j]`); `pins(deg)`: the force
+/// on every throw's pin at that crank angle of cylinder 1 (N, `[0, 720)`); `omega`: crank
+/// speed, rad/s. `progress` gets the fraction of `max_cycles` done.
+pub fn run_crank_train<S: JournalSupport>(
+    shaft: &ReducedCrankshaft,
+    supports: &mut [S],
+    pins: &(dyn Fn(f64) -> Vec<[f64; 2]> + Sync),
+    omega: f64,
+    settings: CrankTrainSettings,
+    mut progress: impl FnMut(f64),
+) -> Result<CrankTrainResult, CrankTrainError> {
+    let start = Instant::now();
+    let invalid = |field: &'static str, value: f64, allowed: &str| CrankTrainError::Invalid {
+        field,
+        value,
+        allowed: allowed.into(),
+    };
+    if !(settings.step_deg > 0.0
+        && settings.step_deg <= 10.0
+        && ((720.0 / settings.step_deg).round() * settings.step_deg - 720.0).abs() < 1e-9)
+    {
+        return Err(invalid(
+            "step_deg",
+            settings.step_deg,
+            "(0, 10] degrees dividing 720",
+        ));
+    }
+    if !(omega > 0.0 && omega.is_finite()) {
+        return Err(invalid("omega", omega, "> 0 rad/s"));
+    }
+    if supports.len() != shaft.journal_dofs.len() {
+        return Err(invalid(
+            "supports",
+            supports.len() as f64,
+            &format!("one per main journal ({})", shaft.journal_dofs.len()),
+        ));
+    }
+    if settings.max_cycles == 0 {
+        return Err(invalid("max_cycles", 0.0, ">= 1"));
+    }
+    let n_steps = (720.0 / settings.step_deg).round() as usize;
+    let dt = settings.step_deg.to_radians() / omega;
+    let force_scale = (0..n_steps)
+        .flat_map(|i| pins(i as f64 * settings.step_deg))
+        .map(|f| f[0].hypot(f[1]))
+        .fold(1.0, f64::max);
+    let train = Train {
+        shaft,
+        maps: shaft.journal_dofs.iter().map(JournalMap::new).collect(),
+        scales: supports.iter().map(|s| s.clearance_and_width_m()).collect(),
+        force_scale,
+        tolerance: settings.force_tolerance,
+        max_newton: settings.max_newton,
+        inertia: settings.shaft_inertia,
+        pins,
+        ramp_deg: settings.ramp_deg,
+    };
+    let a_of = |h: f64| if train.inertia { 1.0 / (h * h) } else { 0.0 };
+    let system = StepSystem::new(shaft, a_of(dt))?;
+    let mut sub_systems: Vec<(usize, StepSystem)> = Vec::new();
+
+    // Start: centred journals on an unloaded shaft when the loads ramp up; else each journal
+    // at rest under its rigid-support load at 0°, the shaft statically deflected to match.
+    let nb = shaft.n_boundary;
+    let p0 = train.pin_forces(0.0);
+    let mut qb0 = DVector::zeros(nb);
+    if train.ramp_deg <= 0.0 {
+        let (_, rigid) = shaft
+            .static_rigid_supports(&p0)
+            .map_err(|e| CrankTrainError::Singular(e.to_string()))?;
+        for ((m, s), load) in train.maps.iter().zip(supports.iter_mut()).zip(&rigid) {
+            let st = s.rest_position(*load);
+            m.set(&mut qb0, &st);
+        }
+        train.clamp(supports, &mut qb0);
+    }
+    let statics = StepSystem::new(shaft, 0.0)?;
+    let f0 = shaft
+        .load_vector(&p0)
+        .map_err(|e| CrankTrainError::Singular(e.to_string()))?;
+    let mut q = statics.full(&f0, &qb0);
+    for (j, (m, s)) in train.maps.iter().zip(supports.iter_mut()).enumerate() {
+        s.start(&m.state(&qb0), dt)
+            .map_err(|source| CrankTrainError::Support {
+                bearing: j + 1,
+                crank_deg: 0.0,
+                cycle: 1,
+                source,
+            })?;
+    }
+    let mut q_prev = q.clone();
+    let mut cycle_start = qb0.clone();
+    let mut result = CrankTrainResult::default();
+    let mut wall = 0.0;
+    for cycle in 1..=settings.max_cycles {
+        let mut steps: Vec<Vec<StepRecord>> = vec![Vec::with_capacity(n_steps); supports.len()];
+        let mut balance = Vec::with_capacity(n_steps);
+        let (mut newton, mut solves, mut substepped) = (0, 0, 0);
+        for i in 1..=n_steps {
+            let crank = i as f64 * settings.step_deg;
+            // Degrees from the start of the run (the ramp's clock).
+            let run_deg = (cycle - 1) as f64 * 720.0 + crank;
+            let guess = predictor(&q, &q_prev);
+            let step = match train.step(supports, &system, run_deg, &q, &q_prev, guess, &mut wall) {
+                Ok(s) => s,
+                Err(first) => {
+                    substepped += 1;
+                    let cps: Vec<S::Checkpoint> = supports.iter().map(|s| s.checkpoint()).collect();
+                    let mut last = first;
+                    let mut done = None;
+                    for n_sub in [4usize, 16, 64] {
+                        for (s, cp) in supports.iter_mut().zip(&cps) {
+                            s.restore(cp);
+                        }
+                        if !sub_systems.iter().any(|(n, _)| *n == n_sub) {
+                            sub_systems
+                                .push((n_sub, StepSystem::new(shaft, a_of(dt / n_sub as f64))?));
+                        }
+                        let sys = &sub_systems.iter().find(|(n, _)| *n == n_sub).unwrap().1;
+                        match substeps(
+                            &train,
+                            supports,
+                            sys,
+                            (run_deg - settings.step_deg, settings.step_deg),
+                            (dt, n_sub),
+                            (&q, &q_prev),
+                            &mut wall,
+                        ) {
+                            Ok(s) => {
+                                done = Some(s);
+                                break;
+                            }
+                            Err(e) => last = e,
+                        }
+                    }
+                    for s in supports.iter_mut() {
+                        s.set_time_step(dt)
+                            .map_err(|e| CrankTrainError::Singular(e.to_string()))?;
+                    }
+                    match done {
+                        Some(s) => s,
+                        None => {
+                            return Err(match last {
+                                StepFailure::Support(j, source) => CrankTrainError::Support {
+                                    bearing: j + 1,
+                                    crank_deg: crank % 720.0,
+                                    cycle,
+                                    source,
+                                },
+                                StepFailure::Stalled(reason) => CrankTrainError::NotConverged {
+                                    crank_deg: crank % 720.0,
+                                    cycle,
+                                    reason,
+                                },
+                            })
+                        }
+                    }
+                }
+            };
+            if !step.accepted {
+                for s in supports.iter_mut() {
+                    s.accept();
+                }
+            }
+            newton += step.newton;
+            solves += step.solves;
+            // Shaft inertia: rigid translation rows of M̄ q̈.
+            let mut inertia = [0.0; 2];
+            if train.inertia {
+                let acc = (&step.q - &q * 2.0 + &q_prev) / (dt * dt);
+                let mq = &shaft.m * acc;
+                for m in &train.maps {
+                    inertia[0] += mq[m.0[0][0].0];
+                    inertia[1] += mq[m.0[1][0].0];
+                }
+            }
+            let pin = train
+                .pin_forces(run_deg)
+                .iter()
+                .fold([0.0; 2], |a, f| [a[0] + f[0], a[1] + f[1]]);
+            let mut support_force = [0.0; 2];
+            for (j, (m, sol)) in train.maps.iter().zip(&step.sols).enumerate() {
+                support_force[0] += sol.force_n[0];
+                support_force[1] += sol.force_n[1];
+                steps[j].push(record(crank, sol.force_n, &m.state(&step.qb), sol));
+            }
+            balance.push(BalanceRecord {
+                crank_angle_deg: crank,
+                pin_force_n: pin,
+                support_force_n: support_force,
+                shaft_inertia_n: inertia,
+            });
+            q_prev = std::mem::replace(&mut q, step.q);
+        }
+        let qb = q.rows(0, nb).into_owned();
+        let residual = train
+            .maps
+            .iter()
+            .zip(&train.scales)
+            .map(|(m, &(c, w))| {
+                let (a, b) = (m.state(&qb), m.state(&cycle_start));
+                let de = (a.ex_m - b.ex_m).hypot(a.ey_m - b.ey_m);
+                let dg = (a.tilt_x - b.tilt_x).hypot(a.tilt_y - b.tilt_y) * 0.5 * w;
+                de.max(dg) / c
+            })
+            .fold(0.0, f64::max);
+        cycle_start = qb;
+        result.bearings = steps
+            .into_iter()
+            .map(|s| {
+                let summary = summarize(&s, dt, cycle, residual, newton, 0);
+                CycleResult {
+                    steps: s,
+                    summary,
+                    periodic: false,
+                }
+            })
+            .collect();
+        result.balance = balance;
+        result.cycles = cycle;
+        result.periodicity_residual = residual;
+        result.newton_iterations = newton;
+        result.support_solves = solves;
+        result.substepped_steps = substepped;
+        progress(cycle as f64 / settings.max_cycles as f64);
+        if cycle >= 2 && residual <= settings.periodicity_tolerance {
+            result.periodic = true;
+            break;
+        }
+    }
+    for s in supports.iter_mut() {
+        s.finish();
+    }
+    progress(1.0);
+    result.support_wall_s = wall;
+    result.wall_s = start.elapsed().as_secs_f64();
+    for b in &mut result.bearings {
+        b.periodic = result.periodic;
+        b.summary.wall_s = result.wall_s;
+    }
+    Ok(result)
+}
+
+/// The Newton start of a step: linear extrapolation of the last two levels (measured: fewer
+/// Newton iterations than starting from the last level, even after large jumps).
+fn predictor(qn: &DVector<f64>, qnm1: &DVector<f64>) -> DVector<f64> {
+    qn * 2.0 - qnm1
+}
+
+/// Retakes one step of length `dt` from crank angle `crank0` in `n_sub` sub-steps (each
+/// accepted), from the old levels `(qₙ, qₙ₋₁)`.
+fn substeps<S: JournalSupport>(
+    train: &Train,
+    supports: &mut [S],
+    sys: &StepSystem,
+    (crank0, step_deg): (f64, f64),
+    (dt, n_sub): (f64, usize),
+    (qn, qnm1): (&DVector<f64>, &DVector<f64>),
+    wall: &mut f64,
+) -> Result<Step, StepFailure> {
+    let h = dt / n_sub as f64;
+    for (j, s) in supports.iter_mut().enumerate() {
+        s.set_time_step(h).map_err(|e| StepFailure::Support(j, e))?;
+    }
+    let f = 1.0 / n_sub as f64;
+    let mut before = qn - (qn - qnm1) * f;
+    let mut cur = qn.clone();
+    let mut last = None;
+    let (mut newton, mut solves) = (0, 0);
+    for k in 1..=n_sub {
+        let crank = crank0 + step_deg * k as f64 / n_sub as f64;
+        let guess = predictor(&cur, &before);
+        let st = train.step(supports, sys, crank, &cur, &before, guess, wall)?;
+        for s in supports.iter_mut() {
+            s.accept();
+        }
+        newton += st.newton;
+        solves += st.solves;
+        before = std::mem::replace(&mut cur, st.q.clone());
+        last = Some(st);
+    }
+    let mut st = last.expect("at least one sub-step");
+    st.solves = solves;
+    st.newton = newton;
+    st.accepted = true;
+    Ok(st)
+}

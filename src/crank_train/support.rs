@@ -1,0 +1,284 @@
+//! What carries a main journal: the [`JournalSupport`] trait, its oil-film implementation on
+//! [`FilmSolver`], and [`LinearSupport`] (linear springs) for limit checks.
+
+use crate::film::{
+    solve_equilibrium, EquilibriumSettings, FilmError, FilmSolution, FilmSolver, JournalState,
+    LoadTarget, Sensitivities, SensitivityMode, TransientCheckpoint,
+};
+
+/// A main-journal support as the crank train sees it: given the journal's state (mid-plane
+/// eccentricity and tilts, in the bearing frame of [`crate::film`]) at the end of the current
+/// implicit time step, the force and moments the journal puts on it and their derivatives.
+///
+/// The crank train calls, in order: [`JournalSupport::rest_position`] (a starting position
+/// under a load), [`JournalSupport::start`] (the time step, from that state), then per time
+/// step any number of [`JournalSupport::respond`] trials followed by one
+/// [`JournalSupport::accept`].
+pub trait JournalSupport: Send {
+    /// A saved transient state (old time levels), to return to after failed sub-steps.
+    type Checkpoint: Send;
+
+    /// Where the journal sits in steady running under `load_n` (N, the force the journal puts
+    /// on the support), aligned; a best effort (the cycle's first steps settle it).
+    fn rest_position(&mut self, load_n: [f64; 2]) -> JournalState;
+
+    /// Starts implicit time steps of `dt_s` from the steady solution at `state`.
+    fn start(&mut self, state: &JournalState, dt_s: f64) -> Result<(), FilmError>;
+
+    /// Solves the current time step at journal state `state`: force and moments the journal
+    /// puts on the support (`force_n`, `moment_nm`) and their derivatives in `sensitivities`
+    /// (with the tilt columns). A failed trial leaves the support at its last accepted step.
+    fn respond(&mut self, state: &JournalState) -> Result<FilmSolution, FilmError>;
+
+    /// Accepts the last [`JournalSupport::respond`] as the new old time level.
+    fn accept(&mut self);
+
+    /// Sets the length of the following time steps, s.
+    fn set_time_step(&mut self, dt_s: f64) -> Result<(), FilmError>;
+
+    /// Saves the old time levels.
+    fn checkpoint(&self) -> Self::Checkpoint;
+
+    /// Returns to a [`JournalSupport::checkpoint`].
+    fn restore(&mut self, checkpoint: &Self::Checkpoint);
+
+    /// The nearest state the support can take (for a rough film: the journal surface at most
+    /// 2σ into the shell at both edges).
+    fn admissible(&self, state: JournalState) -> JournalState;
+
+    /// Radial clearance (m) and width (m): the scales of periodicity and moment residuals.
+    fn clearance_and_width_m(&self) -> (f64, f64);
+
+    /// Ends the time steps.
+    fn finish(&mut self) {}
+}
+
+impl JournalSupport for FilmSolver {
+    type Checkpoint = Option<TransientCheckpoint>;
+
+    fn rest_position(&mut self, load_n: [f64; 2]) -> JournalState {
+        let scale = load_n[0].hypot(load_n[1]);
+        if scale < 1e-3 {
+            return JournalState::at(0.0, 0.0);
+        }
+        solve_equilibrium(
+            self,
+            LoadTarget { force_n: load_n },
+            None,
+            EquilibriumSettings::default(),
+        )
+        .map(|eq| eq.state)
+        .unwrap_or_else(|_| JournalState::at(0.0, 0.0))
+    }
+
+    fn start(&mut self, state: &JournalState, dt_s: f64) -> Result<(), FilmError> {
+        let mut s = self.settings();
+        if s.sensitivities == SensitivityMode::Off {
+            s.sensitivities = SensitivityMode::Approximate;
+        }
+        s.tilt_sensitivities = true;
+        self.set_settings(s);
+        self.solve(&self.admissible(*state))?;
+        self.begin_transient(dt_s)
+    }
+
+    fn respond(&mut self, state: &JournalState) -> Result<FilmSolution, FilmError> {
+        match self.solve(state) {
+            Ok(s) => Ok(s),
+            Err(e) => {
+                // Back to the last accepted step's film as the warm start.
+                self.reset();
+                Err(e)
+            }
+        }
+    }
+
+    fn accept(&mut self) {
+        self.accept_step();
+    }
+
+    fn set_time_step(&mut self, dt_s: f64) -> Result<(), FilmError> {
+        FilmSolver::set_time_step(self, dt_s)
+    }
+
+    fn checkpoint(&self) -> Self::Checkpoint {
+        self.transient_checkpoint()
+    }
+
+    fn restore(&mut self, checkpoint: &Self::Checkpoint) {
+        if let Some(cp) = checkpoint {
+            self.restore_transient(cp);
+        }
+    }
+
+    fn admissible(&self, state: JournalState) -> JournalState {
+        let p = self.problem();
+        let sigma = p.roughness.sigma_m();
+        let c = p.geometry.clearance_m;
+        // As the film's own position Newton: rough films up to 2σ into the asperities, smooth
+        // ones inside ε = 0.99.
+        let e_max = if sigma > 0.0 {
+            c + 2.0 * sigma
+        } else {
+            crate::film::SMOOTH_EPS_MAX * c
+        };
+        within_clearance(state, e_max, 0.5 * p.geometry.length_m)
+    }
+
+    fn clearance_and_width_m(&self) -> (f64, f64) {
+        let g = &self.problem().geometry;
+        (g.clearance_m, g.length_m)
+    }
+
+    fn finish(&mut self) {
+        self.end_transient();
+    }
+}
+
+/// Moves a state into the disc |e| ≤ `e_max` at both edges z = ±`half` (hence everywhere
+/// between): each edge centre that lies outside is pulled radially onto the circle, and the
+/// mid-plane position and tilt follow from the two edges — as when a tilted journal's edge
+/// meets the shell.
+pub(crate) fn within_clearance(s: JournalState, e_max: f64, half: f64) -> JournalState {
+    let edge = |sign: f64| {
+        (
+            s.ex_m + sign * half * s.tilt_x,
+            s.ey_m + sign * half * s.tilt_y,
+        )
+    };
+    let (p, m) = (edge(1.0), edge(-1.0));
+    let inside = |(x, y): (f64, f64)| x.hypot(y) <= e_max;
+    if inside(p) && inside(m) {
+        return s;
+    }
+    let pull = |(x, y): (f64, f64)| {
+        let r = x.hypot(y);
+        if r > e_max {
+            (x * e_max / r, y * e_max / r)
+        } else {
+            (x, y)
+        }
+    };
+    let (p, m) = (pull(p), pull(m));
+    if half == 0.0 {
+        return JournalState {
+            ex_m: p.0,
+            ey_m: p.1,
+            ..s
+        };
+    }
+    JournalState {
+        ex_m: 0.5 * (p.0 + m.0),
+        ey_m: 0.5 * (p.1 + m.1),
+        tilt_x: (p.0 - m.0) / (2.0 * half),
+        tilt_y: (p.1 - m.1) / (2.0 * half),
+    }
+}
+
+/// A linear elastic support: force k·e, moment k_t·γ (no damping, no film). For limit checks
+/// of the crank train (rigid-support and hinged-shaft limits), not for bearings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinearSupport {
+    /// Translational stiffness k, N/m (> 0).
+    pub stiffness_n_m: f64,
+    /// Tilt stiffness k_t, N·m per unit tilt (≥ 0; 0: no moment carried).
+    pub tilt_stiffness_nm: f64,
+    /// Nominal clearance, m: h_min is reported as c − |e| and states are kept within c.
+    pub clearance_m: f64,
+    /// Nominal width, m (the scale of moment residuals).
+    pub width_m: f64,
+}
+
+impl JournalSupport for LinearSupport {
+    type Checkpoint = ();
+
+    fn rest_position(&mut self, load_n: [f64; 2]) -> JournalState {
+        JournalState::at(
+            load_n[0] / self.stiffness_n_m,
+            load_n[1] / self.stiffness_n_m,
+        )
+    }
+
+    fn start(&mut self, _state: &JournalState, _dt_s: f64) -> Result<(), FilmError> {
+        Ok(())
+    }
+
+    fn respond(&mut self, s: &JournalState) -> Result<FilmSolution, FilmError> {
+        let (k, kt) = (self.stiffness_n_m, self.tilt_stiffness_nm);
+        let mut jacobian = [[0.0; 4]; 4];
+        jacobian[0][0] = k;
+        jacobian[1][1] = k;
+        jacobian[2][2] = kt;
+        jacobian[3][3] = kt;
+        Ok(FilmSolution {
+            force_n: [k * s.ex_m, k * s.ey_m],
+            moment_nm: [kt * s.tilt_x, kt * s.tilt_y],
+            h_min_m: self.clearance_m - s.ex_m.hypot(s.ey_m),
+            sensitivities: Some(Sensitivities { jacobian }),
+            ..Default::default()
+        })
+    }
+
+    fn accept(&mut self) {}
+
+    fn set_time_step(&mut self, _dt_s: f64) -> Result<(), FilmError> {
+        Ok(())
+    }
+
+    fn checkpoint(&self) -> Self::Checkpoint {}
+
+    fn restore(&mut self, _checkpoint: &Self::Checkpoint) {}
+
+    fn admissible(&self, state: JournalState) -> JournalState {
+        state
+    }
+
+    fn clearance_and_width_m(&self) -> (f64, f64) {
+        (self.clearance_m, self.width_m)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clamped_states_stay_inside_at_both_edges() {
+        // Tilts in many directions: both edges end within e_max (round-off), an edge that was
+        // inside does not move, and admissible states are kept bit for bit.
+        let (e_max, half) = (60e-6, 0.02);
+        for k in 0..40 {
+            let a = k as f64 * 0.7;
+            let s = JournalState {
+                ex_m: 50e-6 * a.cos(),
+                ey_m: 50e-6 * a.sin(),
+                tilt_x: 2e-3 * (1.3 * a).cos(),
+                tilt_y: 2e-3 * (0.4 * a).sin(),
+            };
+            let c = within_clearance(s, e_max, half);
+            for sign in [1.0, -1.0] {
+                let e = (c.ex_m + sign * half * c.tilt_x).hypot(c.ey_m + sign * half * c.tilt_y);
+                assert!(e <= e_max * (1.0 + 1e-12), "edge at {e}");
+                // An edge inside stays where it was.
+                let (x, y) = (
+                    s.ex_m + sign * half * s.tilt_x,
+                    s.ey_m + sign * half * s.tilt_y,
+                );
+                if x.hypot(y) <= e_max {
+                    let (xc, yc) = (
+                        c.ex_m + sign * half * c.tilt_x,
+                        c.ey_m + sign * half * c.tilt_y,
+                    );
+                    assert!((x - xc).abs() < 1e-18 && (y - yc).abs() < 1e-18);
+                }
+            }
+        }
+        let inside = JournalState {
+            ex_m: 10e-6,
+            ey_m: -5e-6,
+            tilt_x: 1e-4,
+            tilt_y: 0.0,
+        };
+        assert_eq!(within_clearance(inside, e_max, half), inside);
+    }
+}

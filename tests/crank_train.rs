@@ -1,0 +1,298 @@
+//! The crank train's coupling (reduced crankshaft on its supports, implicit in crank angle)
+//! against limits with independent answers: linear springs far stiffer than the shaft give the
+//! continuous beam on rigid supports, a shaft hinged at every journal gives the lever rule,
+//! and at every step the support forces balance the pin forces less the shaft's inertia.
+//! The film-supported train is checked in `cli_run.rs` (one engine condition).
+
+use lubeopt::crank_train::{run_crank_train, CrankTrainSettings, LinearSupport};
+use lubeopt::crankshaft::{
+    lever_rule_loads, BeamModelOptions, CrankshaftBeam, CrankshaftGeometry, CrankshaftModel,
+    ReducedCrankshaft,
+};
+use std::f64::consts::PI;
+
+fn shaft(hinged: bool, n_modes: usize) -> (CrankshaftBeam, ReducedCrankshaft) {
+    let beam = CrankshaftGeometry::default().to_beam().unwrap();
+    let model = CrankshaftModel::new(
+        &beam,
+        &BeamModelOptions {
+            hinged_at_journals: hinged,
+            elements_per_segment: 2,
+        },
+    )
+    .unwrap();
+    let reduced = model.reduce(n_modes).unwrap();
+    (beam, reduced)
+}
+
+fn springs(k: f64, kt: f64) -> Vec<LinearSupport> {
+    vec![
+        LinearSupport {
+            stiffness_n_m: k,
+            tilt_stiffness_nm: kt,
+            clearance_m: 55e-6,
+            width_m: 0.04,
+        };
+        7
+    ]
+}
+
+/// Pin forces of a firing-like pattern, constant in time.
+fn fixed_pins(_deg: f64) -> Vec<[f64; 2]> {
+    (0..6)
+        .map(|k| {
+            let a = 2.0 * PI * k as f64 / 3.0;
+            [-5e4 * a.sin() + 1e4, -1.2e5 * (1.0 + 0.5 * a.cos())]
+        })
+        .collect()
+}
+
+/// Pin forces rotating with the crank at different phases and sizes.
+fn rotating_pins(deg: f64) -> Vec<[f64; 2]> {
+    (0..6)
+        .map(|k| {
+            let a = (deg + 120.0 * k as f64).to_radians();
+            let m = 3e4 * (1.0 + 0.3 * k as f64);
+            [m * a.cos(), m * a.sin() - 2e4]
+        })
+        .collect()
+}
+
+fn quasi_static(step_deg: f64, max_cycles: usize) -> CrankTrainSettings {
+    CrankTrainSettings {
+        step_deg,
+        max_cycles,
+        force_tolerance: 1e-10,
+        shaft_inertia: false,
+        ..Default::default()
+    }
+}
+
+fn max_err(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x[0] - y[0]).abs().max((x[1] - y[1]).abs()))
+        .fold(0.0, f64::max)
+}
+
+fn last_loads(r: &lubeopt::crank_train::CrankTrainResult) -> Vec<[f64; 2]> {
+    r.bearings
+        .iter()
+        .map(|b| b.steps.last().unwrap().load_n)
+        .collect()
+}
+
+#[test]
+fn stiff_springs_reproduce_the_continuous_beam_on_rigid_supports() {
+    // Springs of 1e13 N/m under a shaft whose journal stiffness is ~1e9 N/m: the support loads
+    // differ from the rigid-support solution by the relative compliance, ~1e-4 of the load
+    // (asserted 1e-3). Tilt springs zero: rigid supports in the beam model restrain
+    // translations only.
+    let omega = 1900.0 * PI / 30.0;
+    let (_, reduced) = shaft(false, 4);
+    let mut sup = springs(1e13, 0.0);
+    let r = run_crank_train(
+        &reduced,
+        &mut sup,
+        &fixed_pins,
+        omega,
+        quasi_static(10.0, 2),
+        |_| {},
+    )
+    .unwrap();
+    let (_, rigid) = reduced.static_rigid_supports(&fixed_pins(0.0)).unwrap();
+    let scale = rigid.iter().map(|f| f[0].hypot(f[1])).fold(0.0, f64::max);
+    let err = max_err(&last_loads(&r), &rigid);
+    eprintln!(
+        "stiff springs vs rigid supports: {:.2e} of the largest load",
+        err / scale
+    );
+    assert!(err < 1e-3 * scale);
+    // And they are not the lever rule (the continuous beam is indeterminate).
+    let lever = lever_rule_loads(
+        &CrankshaftGeometry::default().to_beam().unwrap(),
+        &fixed_pins(0.0),
+    )
+    .unwrap();
+    assert!(max_err(&rigid, &lever) > 0.05 * scale);
+}
+
+#[test]
+fn a_shaft_hinged_at_every_journal_reproduces_the_lever_rule() {
+    // Hinged journals carry no bending moment, so each span is simply supported and the loads
+    // are statically determinate whatever the support stiffness: the lever rule to the Newton
+    // tolerance (1e-10 of the load; 1e-7 asserted for round-off in the 28-DOF solve).
+    let omega = 1400.0 * PI / 30.0;
+    let (beam, reduced) = shaft(true, 0);
+    for k in [2e8, 5e9] {
+        let mut sup = springs(k, 0.0);
+        let r = run_crank_train(
+            &reduced,
+            &mut sup,
+            &rotating_pins,
+            omega,
+            quasi_static(10.0, 2),
+            |_| {},
+        )
+        .unwrap();
+        let mut worst: f64 = 0.0;
+        for (i, bal) in r.balance.iter().enumerate() {
+            let lever = lever_rule_loads(&beam, &rotating_pins(bal.crank_angle_deg)).unwrap();
+            let loads: Vec<[f64; 2]> = r.bearings.iter().map(|b| b.steps[i].load_n).collect();
+            worst = worst.max(max_err(&loads, &lever));
+        }
+        eprintln!("hinged shaft on {k:.0e} N/m springs vs lever rule: {worst:.2e} N");
+        assert!(worst < 1e-7 * 1e5, "{worst} N");
+    }
+}
+
+#[test]
+fn support_forces_balance_pin_forces_less_shaft_inertia_at_every_step() {
+    // With the shaft's mass and rotating loads on soft springs (the shaft rings): Σ support
+    // forces = Σ pin forces − Σ m·ü at every step, to the Newton tolerance (1e-8 of the
+    // largest pin force). The inertia term must be present (it is not negligible here), and
+    // a second cycle repeats the first (periodic, linear system).
+    let omega = 2150.0 * PI / 30.0;
+    let (_, reduced) = shaft(false, 4);
+    let mut sup = springs(3e7, 1e5);
+    let settings = CrankTrainSettings {
+        step_deg: 2.0,
+        max_cycles: 6,
+        force_tolerance: 1e-8,
+        ..Default::default()
+    };
+    let r = run_crank_train(&reduced, &mut sup, &rotating_pins, omega, settings, |_| {}).unwrap();
+    let scale = 3e4 * 2.5;
+    let worst = r
+        .balance
+        .iter()
+        .map(|b| b.imbalance_n())
+        .fold(0.0, f64::max);
+    let inertia = r
+        .balance
+        .iter()
+        .map(|b| b.shaft_inertia_n[0].hypot(b.shaft_inertia_n[1]))
+        .fold(0.0, f64::max);
+    eprintln!(
+        "force balance: worst {worst:.2e} N, shaft inertia up to {inertia:.0} N, {} cycles, residual {:.1e}",
+        r.cycles, r.periodicity_residual
+    );
+    assert!(worst < 1e-6 * scale);
+    assert!(
+        inertia > 1e-3 * scale,
+        "inertia {inertia} N: the test needs a moving shaft"
+    );
+    assert!(r.periodic);
+}
+
+/// Pin forces at a crank angle.
+type Pins = Box<dyn Fn(f64) -> Vec<[f64; 2]> + Sync>;
+
+/// The default engine's 1900 rpm condition on coarse numerics (8 × 64 films, 8° steps).
+fn film_train(
+    settings: CrankTrainSettings,
+) -> (
+    lubeopt::study::Study,
+    lubeopt::crank_train::CrankTrainResult,
+    Pins,
+) {
+    use lubeopt::film::{FilmPattern, FilmSettings, FilmSolver, Grid};
+    use lubeopt::study::{DesignOverrides, Study};
+    let study = Study::parse(
+        lubeopt::study::DEFAULT_ENGINE_STUDY,
+        std::path::Path::new("default-engine.toml"),
+    )
+    .unwrap();
+    let cond = study.condition("1900rpm").unwrap().clone();
+    let grid = Grid {
+        n_axial: 8,
+        n_circ: 64,
+    };
+    let pattern = std::sync::Arc::new(FilmPattern::new(grid).unwrap());
+    let t = cond.oil_temperature_c + cond.temperature_rise_c;
+    let mut films: Vec<FilmSolver> = (1..=7)
+        .map(|b| {
+            let p = study.bearing_problem_at(
+                b,
+                &cond,
+                &study.cases[0],
+                &DesignOverrides::default(),
+                grid,
+                t,
+            );
+            FilmSolver::new(p, pattern.clone(), FilmSettings::default()).unwrap()
+        })
+        .collect();
+    let engine = study.engine();
+    let trace = study.pressure_trace(&cond).unwrap();
+    let omega = cond.speed_rpm * PI / 30.0;
+    let pins =
+        move |deg: f64| lubeopt::engine::throw_forces(&engine, omega, &|_, a| trace.at(a), deg);
+    let shaft = study.reduced_crankshaft().unwrap();
+    let r = run_crank_train(&shaft, &mut films, &pins, omega, settings, |_| {}).unwrap();
+    (study, r, Box::new(pins))
+}
+
+#[test]
+fn seven_films_carry_the_engine_with_loads_between_the_determinate_and_rigid_limits() {
+    // The default engine at 1900 rpm on the flexible shaft and seven mixed-lubrication films.
+    // 1. Force balance at every step of the last cycle: Σ film forces = Σ pin forces − shaft
+    //    inertia to the Newton tolerance (1e-5 of the largest pin force; asserted 2e-5 for the
+    //    sum over seven bearings).
+    // 2. Loads: the films are about as stiff as the shaft, so each bearing's load lies between
+    //    the two limits of support stiffness — the determinate split (supports soft against the
+    //    shaft, as if hinged) and the continuous beam on rigid supports — apart from the film's
+    //    own dynamics (squeeze lag, shaft inertia). Asserted on each bearing's peak load: within
+    //    the bracket of the two limits' peaks widened by 10 % of the larger.
+    let settings = CrankTrainSettings {
+        step_deg: 8.0,
+        max_cycles: 2,
+        ..Default::default()
+    };
+    let (study, r, pins) = film_train(settings);
+    let peak_pin = (0..90)
+        .flat_map(|i| pins(8.0 * i as f64))
+        .map(|f| f[0].hypot(f[1]))
+        .fold(0.0, f64::max);
+    let worst = r
+        .balance
+        .iter()
+        .map(|b| b.imbalance_n())
+        .fold(0.0, f64::max);
+    eprintln!(
+        "film train: {} cycles, residual {:.1e}, {} Newton iterations in the last cycle, worst imbalance {worst:.2e} N of {peak_pin:.0} N, wall {:.1} s ({:.1} s in films)",
+        r.cycles, r.periodicity_residual, r.newton_iterations, r.wall_s, r.support_wall_s
+    );
+    assert!(worst <= 2e-5 * peak_pin, "imbalance {worst} N");
+    let shaft = study.reduced_crankshaft().unwrap();
+    let beam = study.crankshaft_geometry().to_beam().unwrap();
+    for j in 0..7 {
+        let steps = &r.bearings[j].steps;
+        let coupled = steps
+            .iter()
+            .map(|s| s.load_n[0].hypot(s.load_n[1]))
+            .fold(0.0, f64::max);
+        let (mut det, mut rigid): (f64, f64) = (0.0, 0.0);
+        for s in steps {
+            let p = pins(s.crank_angle_deg % 720.0);
+            let l = lever_rule_loads(&beam, &p).unwrap()[j];
+            let g = shaft.static_rigid_supports(&p).unwrap().1[j];
+            det = det.max(l[0].hypot(l[1]));
+            rigid = rigid.max(g[0].hypot(g[1]));
+        }
+        let (lo, hi) = (det.min(rigid), det.max(rigid));
+        eprintln!(
+            "MB{}: peak load coupled {:.1} kN, determinate {:.1} kN, rigid continuous {:.1} kN; min h_min {:.2} µm",
+            j + 1,
+            coupled * 1e-3,
+            det * 1e-3,
+            rigid * 1e-3,
+            r.bearings[j].summary.min_h_min_m * 1e6
+        );
+        assert!(
+            coupled >= lo - 0.1 * hi && coupled <= hi * 1.1,
+            "MB{} peak {coupled} N outside [{lo}, {hi}] ± 10 %",
+            j + 1
+        );
+    }
+}
