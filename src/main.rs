@@ -131,12 +131,25 @@ struct RunArgs {
     /// Override the most cycles per bearing.
     #[arg(long)]
     max_cycles: Option<usize>,
+    /// Override the study's main-bearing load model: `determinate` (each throw's force split
+    /// between its two bearings) or `coupled` (the flexible crankshaft on the seven films).
+    #[arg(long, value_enum)]
+    load_model: Option<LoadModelArg>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
     /// Output format of the summary on stdout.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
+}
+
+/// `--load-model` values.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum LoadModelArg {
+    /// Statically determinate split.
+    Determinate,
+    /// Flexible crankshaft on the seven films.
+    Coupled,
 }
 
 #[derive(clap::Args)]
@@ -933,7 +946,7 @@ fn run_study(a: &RunArgs) -> Result<()> {
         condition_summary, endurance_of, write_condition, write_study_tables,
     };
     use lubeopt::study::{parse_grid, DesignOverrides, Study, DEFAULT_ENGINE_STUDY};
-    let study = match &a.study {
+    let mut study = match &a.study {
         Some(p) => Study::load(p).map_err(|e| bad(e.to_string()))?,
         None => Study::parse(
             DEFAULT_ENGINE_STUDY,
@@ -941,6 +954,12 @@ fn run_study(a: &RunArgs) -> Result<()> {
         )
         .map_err(|e| bad(e.to_string()))?,
     };
+    if let Some(m) = a.load_model {
+        study.numerics.load_model = match m {
+            LoadModelArg::Determinate => lubeopt::study::LoadModel::Determinate,
+            LoadModelArg::Coupled => lubeopt::study::LoadModel::Coupled,
+        };
+    }
     let mut settings = RunSettings::of(&study);
     if let Some(g) = &a.grid {
         settings.grid = parse_grid(g).map_err(|m| bad(format!("--grid = {g}: allowed {m}")))?;

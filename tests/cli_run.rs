@@ -232,3 +232,54 @@ fn heat_balance_closes_the_energy_balance_of_every_bearing() {
         );
     }
 }
+
+#[test]
+fn coupled_load_model_tilts_the_journals_and_shares_the_loads_differently() {
+    // `--load-model coupled`: the flexible crankshaft on the seven films. The same tables as
+    // the determinate run; the journals now tilt (the shaft bends), the films carry moments,
+    // the minimum film moves towards an edge at some bearing, and the loads differ from the
+    // determinate split. (Force balance and the load limits are checked in crank_train.rs.)
+    let dir = tmp("coupled");
+    let study = small_study(&dir);
+    let run = |model: &str, out: &Path| {
+        let o = Command::new(env!("CARGO_BIN_EXE_lubeopt"))
+            .args([
+                "run",
+                study.to_str().unwrap(),
+                "--condition",
+                "1900rpm",
+                "--max-cycles",
+                "2",
+                "--load-model",
+                model,
+                "--out",
+            ])
+            .arg(out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        read_csv(&out.join("steps.csv"))
+    };
+    let det = run("determinate", &dir.join("det"));
+    let cpl = run("coupled", &dir.join("cpl"));
+    assert_eq!(cpl.len(), det.len());
+    let max_abs = |rows: &[HashMap<String, String>], k: &str| {
+        rows.iter().map(|r| num(r, k).abs()).fold(0.0, f64::max)
+    };
+    assert_eq!(max_abs(&det, "tilt_y_urad"), 0.0);
+    // Shaft slopes at the journals of tens of µrad or more under 25 MPa firing.
+    assert!(max_abs(&cpl, "tilt_y_urad") > 10.0);
+    assert!(max_abs(&cpl, "moment_y_nm") > 1.0);
+    assert!(max_abs(&cpl, "h_min_z_mm") > 10.0, "no edge film");
+    let rel_diff = det
+        .iter()
+        .zip(&cpl)
+        .map(|(a, b)| (num(a, "load_y_n") - num(b, "load_y_n")).abs())
+        .fold(0.0, f64::max)
+        / max_abs(&det, "load_y_n");
+    assert!(
+        rel_diff > 0.02,
+        "coupled loads equal the determinate ones ({rel_diff})"
+    );
+    assert_eq!(read_csv(&dir.join("cpl").join("bearings.csv")).len(), 7);
+}

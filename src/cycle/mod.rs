@@ -69,6 +69,8 @@ pub struct StepRecord {
     pub h_min_m: f64,
     /// Angle of the minimum film, degrees.
     pub h_min_angle_deg: f64,
+    /// Axial position of the minimum film from the mid-plane, m (±width/2: at an edge).
+    pub h_min_z_m: f64,
     /// Peak film pressure, Pa.
     pub p_max_pa: f64,
     /// Asperity contact force magnitude, N.
@@ -430,6 +432,7 @@ pub(crate) fn record(crank: f64, w: [f64; 2], st: &JournalState, s: &FilmSolutio
         moment_nm: s.moment_nm,
         h_min_m: s.h_min_m,
         h_min_angle_deg: s.h_min_theta_rad.to_degrees(),
+        h_min_z_m: s.h_min_z_m,
         p_max_pa: s.p_max_pa,
         asperity_force_n: s.asperity_force_n[0].hypot(s.asperity_force_n[1]),
         hydraulic_power_w: s.hydraulic_power_w,
