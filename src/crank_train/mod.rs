@@ -34,6 +34,17 @@
 //! ([`crate::cycle`]): first order, and it damps the fixed-interface modes (kHz, far above the
 //! load harmonics) rather than resolving them. Gravity, gyroscopic moments and torsion are
 //! neglected (see [`crate::crankshaft`]).
+//!
+//! # Limits
+//!
+//! - Rigid shells: a tilted journal loads a bearing edge, and without elastic deformation the
+//!   edge pressure is not grid-converged (measured at 1900 rpm: 520 MPa on 8 × 64, 870 MPa on
+//!   12 × 120) and the edge film pessimistic.
+//! - The first cycle is a start-up (loads ramped from zero); periodicity is judged from the
+//!   second cycle on.
+//! - Cost: each Newton iteration solves all seven films; with exact film sensitivities a step
+//!   takes about five iterations (the film force is only piecewise smooth: the cavitation set
+//!   changes between iterations), and the film solves are >95 % of the time.
 
 mod support;
 
