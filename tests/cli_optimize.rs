@@ -147,6 +147,8 @@ seed = 3
 grid = "8x64"
 step_deg = 8.0
 max_cycles = 3
+refine_iterations = 2
+refine_method = "sqp"
 
 [[optimize.variable]]
 name = "grade"
@@ -173,6 +175,26 @@ upper = 0.5
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let num = |r: &HashMap<String, String>, k: &str| -> f64 { r[k].parse().unwrap() };
+    // The SQP refinement (grade held) ran and, from a feasible start, ends no worse: its best
+    // merit point is feasible with at most the start's friction, or infeasible.
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("## Local refinement (SQP"), "{report}");
+    let line = report
+        .lines()
+        .find(|l| l.starts_with("Best found:"))
+        .expect("a refined design");
+    if line.ends_with(", feasible.") {
+        let pct: f64 = line
+            .split(" W (")
+            .nth(1)
+            .unwrap()
+            .split(" %")
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(pct <= 1e-9, "{line}");
+    }
     // Every archived design names a choice: the grade column holds an index 0 or 1.
     let evals = rows(&out.join("evaluations.csv"));
     for r in &evals {

@@ -247,6 +247,7 @@ fn seven_films_carry_the_engine_with_loads_between_the_determinate_and_rigid_lim
     let settings = CrankTrainSettings {
         step_deg: 8.0,
         max_cycles: 2,
+        force_tolerance: 1e-5,
         ..Default::default()
     };
     let (study, r, pins) = film_train(settings);

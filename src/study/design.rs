@@ -179,10 +179,20 @@ pub struct OptimizeSpec {
     /// Front designs re-evaluated at the confirmation fidelity (`--confirm` overrides).
     #[serde(default)]
     pub confirm: usize,
-    /// Nelder–Mead iterations refining the search's best design (grade fixed, friction
-    /// minimised under the constraints, exact penalty), 0 for none.
+    /// Iterations refining the search's best design (grade fixed, friction minimised under
+    /// the constraints), 0 for none.
     #[serde(default)]
     pub refine_iterations: u64,
+    /// How: `nelder_mead` (derivative-free, exact penalty on the constraints; the default) or
+    /// `sqp` (SQP with finite-difference gradients and clarabel QP subproblems, the h_min and
+    /// other limits as ε-constraints).
+    #[serde(default)]
+    pub refine_method: RefineMethod,
+    /// Forward-difference step of the `sqp` refinement, as a fraction of each variable's span.
+    /// It must be well above the simulation's noise (periodicity tolerance, coarse grid).
+    /// Default 0.02; 1e-4 to 0.2.
+    #[serde(default = "default_refine_fd_step")]
+    pub refine_fd_step: f64,
     /// Confirmation grid (default: the study's `[numerics]` grid).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub confirm_grid: Option<String>,
@@ -192,6 +202,21 @@ pub struct OptimizeSpec {
     /// Confirmation cycles per bearing (default: the study's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub confirm_max_cycles: Option<usize>,
+}
+
+/// The local refinement method of `lubeopt optimize`.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum RefineMethod {
+    /// Nelder–Mead (argmin) with an exact penalty.
+    #[default]
+    NelderMead,
+    /// SQP with clarabel QP subproblems and finite-difference gradients.
+    Sqp,
+}
+
+fn default_refine_fd_step() -> f64 {
+    0.02
 }
 
 fn default_population() -> usize {
@@ -456,6 +481,13 @@ impl OptimizeSpec {
                 "optimize.refine_iterations".into(),
                 self.refine_iterations.to_string(),
                 "0 to 1000",
+            ));
+        }
+        if !(self.refine_fd_step.is_finite() && (1e-4..=0.2).contains(&self.refine_fd_step)) {
+            return Err(inv(
+                "optimize.refine_fd_step".into(),
+                self.refine_fd_step.to_string(),
+                "1e-4 to 0.2 (fraction of each variable's span)",
             ));
         }
         if self.confirm > 1000 {

@@ -10,13 +10,14 @@
 
 use super::design::{
     margin_columns, pareto_header, pareto_record, variable_columns, DesignFigures, OptimizeSpec,
-    Quantity, StudyProblem, OBJECTIVES,
+    Quantity, RefineMethod, StudyProblem, OBJECTIVES,
 };
 use super::Study;
 use crate::optimize::archive::{canonical_design, Archive, ArchiveLayout, Archived};
 use crate::optimize::local::{nelder_mead, NelderMeadSettings};
 use crate::optimize::nsga2::{nsga2_with_observer, Nsga2Settings};
 use crate::optimize::pareto::non_dominated;
+use crate::optimize::sqp::{self, SqpSettings};
 use crate::optimize::{Bounds, EpsilonConstraint, OptimizeError, Point, Problem, Restricted};
 use crate::output::{scatter_plot, OutputError, Series, StagedOutput};
 use rayon::prelude::*;
@@ -122,13 +123,15 @@ pub struct Sensitivity {
 pub struct Refinement {
     /// Where it started (the search's lowest-friction feasible design).
     pub start: DesignResult,
+    /// The method.
+    pub method: RefineMethod,
     /// The best design it found (its figures), if it found one that could be simulated.
     pub best: Option<DesignResult>,
-    /// Nelder–Mead iterations and problem evaluations (archive hits included).
+    /// Iterations (archive hits included in the evaluations).
     pub iterations: u64,
     /// Problem evaluations.
     pub evaluations: u64,
-    /// Whether the simplex converged (else the iteration limit stopped it).
+    /// Whether the method converged (else the iteration limit or a failure stopped it).
     pub converged: bool,
     /// How it ended.
     pub reason: String,
@@ -540,8 +543,8 @@ fn sensitivities<'a>(
         .collect()
 }
 
-/// Nelder–Mead on friction with the problem's margins (exact penalty), the grade fixed at the
-/// start's choice.
+/// Nelder–Mead (exact penalty) or SQP (ε-constraints) on friction under the problem's margins,
+/// the grade fixed at the start's choice.
 fn refine<'a>(
     archived: &Archived<StudyProblem<'a>>,
     spec: &OptimizeSpec,
@@ -565,24 +568,52 @@ fn refine<'a>(
         problem: single,
         bounds,
     };
-    let settings = NelderMeadSettings {
-        max_iterations: spec.refine_iterations,
-        restarts: 0,
-        ..Default::default()
+    let (x, f, iterations, evaluations, converged, reason) = match spec.refine_method {
+        RefineMethod::NelderMead => {
+            let settings = NelderMeadSettings {
+                max_iterations: spec.refine_iterations,
+                restarts: 0,
+                ..Default::default()
+            };
+            let r = nelder_mead(&problem, &start.x, &settings)?;
+            (r.x, r.f, r.iterations, r.evaluations, r.converged, r.reason)
+        }
+        RefineMethod::Sqp => {
+            // Tolerances at the level the coarse simulation resolves: a step under 0.1 % of
+            // the span, or KKT residuals under 1e-3 of the friction, is noise.
+            let settings = SqpSettings {
+                max_iterations: spec.refine_iterations as usize,
+                fd_step: Some(spec.refine_fd_step),
+                step_tolerance: 1e-3,
+                optimality_tolerance: 1e-3,
+                constraint_tolerance: 1e-6,
+                max_line_search: 8,
+                ..Default::default()
+            };
+            let r = sqp::minimize(&problem, &start.x, &settings)?;
+            (
+                r.x,
+                r.f,
+                r.iterations as u64,
+                r.evaluations as u64,
+                r.converged,
+                r.reason,
+            )
+        }
     };
-    let r = nelder_mead(&problem, &start.x, &settings)?;
-    let best = if r.f.is_finite() {
-        details(archived, &canonical_design(&r.x)).ok()
+    let best = if f.is_finite() {
+        details(archived, &canonical_design(&x)).ok()
     } else {
         None
     };
     Ok(Refinement {
         start: start.clone(),
+        method: spec.refine_method,
         best,
-        iterations: r.iterations,
-        evaluations: r.evaluations,
-        converged: r.converged,
-        reason: r.reason,
+        iterations,
+        evaluations,
+        converged,
+        reason,
     })
 }
 
@@ -946,7 +977,11 @@ fn report(
 
     if let Some(f) = &o.refinement {
         r.push_str(&format!(
-            "## Local refinement (Nelder–Mead, grade held, exact penalty on the constraints)\n\nFrom the search's best design ({}: {:.1} W, worst film {:.3} µm), {} iterations and {} evaluations ({}; {}).\n\n",
+            "## Local refinement ({}, grade held)\n\nFrom the search's best design ({}: {:.1} W, worst film {:.3} µm), {} iterations and {} evaluations ({}; {}).\n\n",
+            match f.method {
+                RefineMethod::NelderMead => "Nelder–Mead, exact penalty on the constraints",
+                RefineMethod::Sqp => "SQP with clarabel QPs, forward-difference gradients, the limits as ε-constraints",
+            },
             design_text(problem, spec, &f.start.x),
             f.start.figures.friction_power_w,
             f.start.figures.min_h_min_um,
