@@ -146,12 +146,14 @@ fn all_conditions_weigh_by_time_share() {
     let bearings = read_csv(&out.join("bearings.csv"));
     assert_eq!(bearings.len(), 14);
     for f in [
-        "friction.svg",
-        "asperity_friction.svg",
-        "h_min_by_bearing.svg",
-        "contact_ratio.svg",
+        "friction",
+        "asperity_friction",
+        "h_min_by_bearing",
+        "contact_ratio",
     ] {
-        assert!(out.join(f).is_file(), "{f}");
+        for ext in ["svg", "png"] {
+            assert!(out.join(format!("{f}.{ext}")).is_file(), "{f}.{ext}");
+        }
     }
 }
 

@@ -1,4 +1,5 @@
-//! SVG plots with plotters (the font is shipped: assets/fonts/DejaVuSans.ttf, free licence).
+//! SVG and PNG plots with plotters (the font is shipped: assets/fonts/DejaVuSans.ttf, free
+//! licence). Line and scatter plots are PNG when their path ends in `.png`, else SVG.
 
 use super::OutputError;
 use plotters::prelude::*;
@@ -72,13 +73,34 @@ pub fn scatter_plot(
 fn xy_plot(
     path: &Path,
     title: &str,
-    (x_label, y_label): (&str, &str),
+    labels: (&str, &str),
     lines: &[Series],
     markers: &[Series],
 ) -> Result<(), OutputError> {
     register_font();
-    let root = SVGBackend::new(path, (900, 540)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(path, e))?;
+    let size = (900, 540);
+    if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+    {
+        let root = BitMapBackend::new(path, size).into_drawing_area();
+        xy_draw(root, title, labels, lines, markers).map_err(|e| err(path, e))
+    } else {
+        let root = SVGBackend::new(path, size).into_drawing_area();
+        xy_draw(root, title, labels, lines, markers).map_err(|e| err(path, e))
+    }
+}
+
+/// Draws [`xy_plot`] on any plotters backend; errors as text.
+fn xy_draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    (x_label, y_label): (&str, &str),
+    lines: &[Series],
+    markers: &[Series],
+) -> Result<(), String> {
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    root.fill(&WHITE).map_err(e)?;
     let all = || markers.iter().chain(lines).flat_map(|s| s.points.iter());
     let (x0, x1) = range(all().map(|p| p.0));
     let (y0, y1) = range(all().map(|p| p.1));
@@ -88,13 +110,13 @@ fn xy_plot(
         .x_label_area_size(44)
         .y_label_area_size(64)
         .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|e| err(path, e))?;
+        .map_err(e)?;
     chart
         .configure_mesh()
         .x_desc(x_label)
         .y_desc(y_label)
         .draw()
-        .map_err(|e| err(path, e))?;
+        .map_err(e)?;
     for (i, s) in markers.iter().enumerate() {
         let color = Palette99::pick(i).to_rgba();
         chart
@@ -104,7 +126,7 @@ fn xy_plot(
                     .filter(|p| p.0.is_finite() && p.1.is_finite())
                     .map(|&p| Circle::new(p, 4, color.filled())),
             )
-            .map_err(|e| err(path, e))?
+            .map_err(e)?
             .label(s.label.clone())
             .legend(move |(x, y)| Circle::new((x + 9, y), 4, color.filled()));
     }
@@ -115,7 +137,7 @@ fn xy_plot(
                 s.points.iter().copied(),
                 color.stroke_width(2),
             ))
-            .map_err(|e| err(path, e))?
+            .map_err(e)?
             .label(s.label.clone())
             .legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
@@ -127,9 +149,9 @@ fn xy_plot(
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .draw()
-            .map_err(|e| err(path, e))?;
+            .map_err(e)?;
     }
-    root.present().map_err(|e| err(path, e))
+    root.present().map_err(e)
 }
 
 /// A journal orbit (µm) inside the clearance circle.
@@ -183,4 +205,30 @@ pub fn orbit_plot(
         .draw()
         .map_err(|e| err(path, e))?;
     root.present().map_err(|e| err(path, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn png_and_svg_of_the_same_plot() {
+        // A .png path gives a PNG file (its signature), any other an SVG with the labels as
+        // text; both are non-trivial images.
+        let d = std::env::temp_dir().join(format!("lubeopt-plot-png-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        let s = [Series {
+            label: "a".into(),
+            points: (0..20).map(|i| (i as f64, (i as f64).sin())).collect(),
+        }];
+        for f in ["p.png", "p.svg"] {
+            line_plot(&d.join(f), "title", "x (m)", "y (N)", &s).unwrap();
+        }
+        let png = std::fs::read(d.join("p.png")).unwrap();
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+        assert!(png.len() > 2000, "{} bytes", png.len());
+        let svg = std::fs::read_to_string(d.join("p.svg")).unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains("x (m)"));
+        let _ = std::fs::remove_dir_all(&d);
+    }
 }

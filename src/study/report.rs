@@ -439,7 +439,7 @@ pub fn write_report(
 - Housing and shells are rigid (no elastic deformation); counterweights are neglected.\n\
 - One lumped film temperature per bearing and condition (no temperature field); Barus pressure–viscosity is held constant above {:.0} MPa.\n\
 - Asperity contact: Greenwood–Tripp with the study's roughness; no wear or running-in of the surfaces.\n\n\
-Plots: `friction.svg` and `asperity_friction.svg` (paper Fig. 11), `h_min_by_bearing.svg` (Fig. 12), `contact_ratio.svg` (Fig. 13). Tables: `conditions.csv`, `bearings.csv`, `endurance.csv`, `summary.csv`.",
+Plots (SVG, and PNG of the same name): `friction.svg` and `asperity_friction.svg` (paper Fig. 11), `h_min_by_bearing.svg` (Fig. 12), `contact_ratio.svg` (Fig. 13). Tables: `conditions.csv`, `bearings.csv`, `endurance.csv`, `summary.csv`.",
         match study.numerics.load_model {
             super::LoadModel::Determinate => "Loads are statically determinate (each throw's force split between its two neighbouring main bearings) and the journals stay aligned: no crankshaft bending, no tilt or moment balance (`numerics.load_model = \"coupled\"` adds them).",
             super::LoadModel::Coupled => "Loads come from the flexible crankshaft (an equivalent Timoshenko beam, Craig–Bampton reduced) on the seven films, with journal tilts and film moments in the balance; with rigid shells the edge pressure under a tilted journal is not grid-converged (the edge film is pessimistic); the equivalent beam's stiffness (`[crankshaft]`) is an estimate, not an FE model of a real crankshaft, and the heat balance (if any) uses the determinate loads.",

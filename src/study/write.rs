@@ -154,6 +154,22 @@ pub fn condition_summary(run: &ConditionRun) -> ConditionSummary {
     }
 }
 
+/// A line plot written twice, as `stem.svg` and `stem.png`.
+fn line_plot_svg_png(
+    stage: &mut StagedOutput,
+    stem: &str,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+) -> Result<(), OutputError> {
+    for ext in ["svg", "png"] {
+        let p = stage.path(&format!("{stem}.{ext}"));
+        line_plot(&p, title, x_label, y_label, series)?;
+    }
+    Ok(())
+}
+
 /// Writes one condition's results: bearings.csv, steps.csv, summary.json, loads.svg (polar
 /// load diagrams), orbits.svg and h_min.svg.
 pub fn write_condition(stage: &mut StagedOutput, run: &ConditionRun) -> Result<(), OutputError> {
@@ -308,7 +324,7 @@ pub fn endurance_of(runs: &[ConditionRun], case: &str) -> EnduranceFigures {
 }
 
 /// Writes the all-conditions tables and plots: conditions.csv, bearings.csv, endurance.csv,
-/// friction.svg, h_min_by_bearing.svg and contact_ratio.svg.
+/// friction, asperity_friction, h_min_by_bearing and contact_ratio plots (SVG and PNG).
 pub fn write_study_tables(
     stage: &mut StagedOutput,
     runs: &[ConditionRun],
@@ -361,17 +377,17 @@ pub fn write_study_tables(
             })
             .collect()
     };
-    let p = stage.path("friction.svg");
-    line_plot(
-        &p,
+    line_plot_svg_png(
+        stage,
+        "friction",
         "Hydraulic friction power, all main bearings (paper Fig. 11)",
         "engine speed (rpm)",
         "hydraulic friction power (W)",
         &by_case(&|r| r.hydraulic_power_w()),
     )?;
-    let p = stage.path("asperity_friction.svg");
-    line_plot(
-        &p,
+    line_plot_svg_png(
+        stage,
+        "asperity_friction",
         "Asperity friction power, all main bearings (paper Fig. 11)",
         "engine speed (rpm)",
         "asperity friction power (W)",
@@ -389,17 +405,17 @@ pub fn write_study_tables(
             })
             .collect()
     };
-    let p = stage.path("h_min_by_bearing.svg");
-    line_plot(
-        &p,
+    line_plot_svg_png(
+        stage,
+        "h_min_by_bearing",
         "Cycle minimum film per main bearing (paper Fig. 12)",
         "main bearing (1 = free end)",
         "min h_min (µm)",
         &per_bearing(&|b| b.min_h_min_um),
     )?;
-    let p = stage.path("contact_ratio.svg");
-    line_plot(
-        &p,
+    line_plot_svg_png(
+        stage,
+        "contact_ratio",
         "Cycle-mean asperity contact ratio per main bearing (paper Fig. 13)",
         "main bearing (1 = free end)",
         "contact ratio",
