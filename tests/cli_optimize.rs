@@ -24,6 +24,28 @@ fn rows(p: &std::path::Path) -> Vec<HashMap<String, String>> {
         .collect()
 }
 
+/// The report has a refinement section under `heading`, and a feasible refined design does
+/// not have more friction than the search's best (its change in % is ≤ 0, to round-off).
+fn assert_refinement_no_worse(report: &str, heading: &str) {
+    assert!(report.contains(heading), "{report}");
+    let line = report
+        .lines()
+        .find(|l| l.starts_with("Best found:"))
+        .expect("a refined design");
+    if line.ends_with(", feasible.") {
+        let pct: f64 = line
+            .split(" W (")
+            .nth(1)
+            .unwrap()
+            .split(" %")
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(pct <= 1e-9, "{line}");
+    }
+}
+
 fn study() -> String {
     common::engine_one_condition("1400rpm", "tiny-opt")
         + r#"
@@ -80,23 +102,7 @@ fn optimize_writes_a_feasible_front_and_resumes_without_recomputing() {
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     // The refinement never ends worse than its feasible start: its best penalised cost is at
     // most the start's friction, so a feasible best has at most the start's friction.
-    assert!(report.contains("## Local refinement"), "{report}");
-    let line = report
-        .lines()
-        .find(|l| l.starts_with("Best found:"))
-        .expect("a refined design");
-    if line.ends_with(", feasible.") {
-        let pct: f64 = line
-            .split(" W (")
-            .nth(1)
-            .unwrap()
-            .split(" %")
-            .next()
-            .unwrap()
-            .parse()
-            .unwrap();
-        assert!(pct <= 0.0, "{line}");
-    }
+    assert_refinement_no_worse(&report, "## Local refinement (Nelder–Mead");
     assert!(report.contains("## Sensitivities"), "{report}");
     for v in ["| clearance_um |", "| roughness_um |"] {
         assert!(report.contains(v), "no sensitivity row {v}");
@@ -178,23 +184,7 @@ upper = 0.5
     // The SQP refinement (grade held) ran and, from a feasible start, ends no worse: its best
     // merit point is feasible with at most the start's friction, or infeasible.
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
-    assert!(report.contains("## Local refinement (SQP"), "{report}");
-    let line = report
-        .lines()
-        .find(|l| l.starts_with("Best found:"))
-        .expect("a refined design");
-    if line.ends_with(", feasible.") {
-        let pct: f64 = line
-            .split(" W (")
-            .nth(1)
-            .unwrap()
-            .split(" %")
-            .next()
-            .unwrap()
-            .parse()
-            .unwrap();
-        assert!(pct <= 1e-9, "{line}");
-    }
+    assert_refinement_no_worse(&report, "## Local refinement (SQP");
     // Every archived design names a choice: the grade column holds an index 0 or 1.
     let evals = rows(&out.join("evaluations.csv"));
     for r in &evals {
