@@ -283,5 +283,9 @@ fn coupled_load_model_tilts_the_journals_and_shares_the_loads_differently() {
         rel_diff > 0.02,
         "coupled loads equal the determinate ones ({rel_diff})"
     );
-    assert_eq!(read_csv(&dir.join("cpl").join("bearings.csv")).len(), 7);
+    let rows = read_csv(&dir.join("cpl").join("bearings.csv"));
+    assert_eq!(rows.len(), 7);
+    assert!(rows.iter().any(|r| num(r, "max_tilt_urad") > 10.0));
+    assert!(dir.join("cpl").join("tilts.svg").is_file());
+    assert!(!dir.join("det").join("tilts.svg").exists());
 }

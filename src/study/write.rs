@@ -31,6 +31,11 @@ pub struct BearingRow {
     pub asperity_energy_j_per_cycle: f64,
     /// Crank angle of the minimum film, degrees.
     pub min_h_min_crank_deg: f64,
+    /// Axial position of the minimum film from the mid-plane, mm (± half the width: at an
+    /// edge, as under a tilted journal).
+    pub min_h_min_z_mm: f64,
+    /// Largest journal tilt over the cycle, µrad (zero with aligned journals).
+    pub max_tilt_urad: f64,
     /// Cycles run and whether periodic.
     pub cycles: usize,
     /// Periodicity reached.
@@ -70,6 +75,18 @@ pub fn bearing_rows(run: &ConditionRun) -> Vec<BearingRow> {
                     .fold(0.0, f64::max),
                 asperity_energy_j_per_cycle: s.asperity_energy_j_per_cycle,
                 min_h_min_crank_deg: s.min_h_min_crank_deg,
+                min_h_min_z_mm: b
+                    .cycle
+                    .steps
+                    .iter()
+                    .min_by(|p, q| p.h_min_m.total_cmp(&q.h_min_m))
+                    .map_or(0.0, |r| r.h_min_z_m * 1e3),
+                max_tilt_urad: b
+                    .cycle
+                    .steps
+                    .iter()
+                    .map(|r| r.tilt[0].hypot(r.tilt[1]) * 1e6)
+                    .fold(0.0, f64::max),
                 cycles: s.cycles,
                 periodic: b.cycle.periodic,
                 periodicity_residual: s.periodicity_residual,
@@ -171,7 +188,7 @@ fn line_plot_svg_png(
 }
 
 /// Writes one condition's results: bearings.csv, steps.csv, summary.json, loads.svg (polar
-/// load diagrams), orbits.svg and h_min.svg.
+/// load diagrams), orbits.svg, h_min.svg and, when the journals tilt, tilts.svg.
 pub fn write_condition(stage: &mut StagedOutput, run: &ConditionRun) -> Result<(), OutputError> {
     stage.write_csv("bearings.csv", &bearing_rows(run))?;
     let mut steps = Vec::new();
@@ -244,6 +261,22 @@ pub fn write_condition(stage: &mut StagedOutput, run: &ConditionRun) -> Result<(
         "h_min (µm)",
         &h,
     )?;
+    // Journal misalignment, when the journals tilt (coupled crankshaft).
+    let tilted = run
+        .bearings
+        .iter()
+        .any(|b| b.cycle.steps.iter().any(|r| r.tilt != [0.0, 0.0]));
+    if tilted {
+        let t = per_bearing(&|r, _| (r.crank_angle_deg, r.tilt[0].hypot(r.tilt[1]) * 1e6));
+        let p = stage.path("tilts.svg");
+        line_plot(
+            &p,
+            &format!("Journal tilt in its bearing, {title}"),
+            "crank angle (deg)",
+            "tilt |de/dz| (µrad)",
+            &t,
+        )?;
+    }
     Ok(())
 }
 
