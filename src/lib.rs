@@ -3,6 +3,8 @@
 //! The crate is layered so that each layer knows only the ones below it:
 //! - [`oil`]: viscosity models (Vogel, Barus, Cross), the oil database, SAE J300 grades, fitting.
 //! - [`surface`]: rough-surface models (Patir–Cheng flow and shear factors, Greenwood–Tripp contact).
+//! - [`elastic`]: compliance models of the bearing surfaces (thin elastic layer on a rigid
+//!   backing); they know pressures and displacements, not films.
 //! - [`film`]: one bearing's oil film — grid, film thickness, mass-conserving average Reynolds
 //!   solver, forces, friction, flows, sensitivities, and steady equilibrium under a load.
 //! - [`cycle`]: one bearing through engine cycles of a load diagram until periodic.
@@ -20,6 +22,7 @@
 pub mod crank_train;
 pub mod crankshaft;
 pub mod cycle;
+pub mod elastic;
 pub mod endurance;
 pub mod engine;
 pub mod film;

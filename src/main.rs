@@ -586,6 +586,7 @@ fn build_problem(
         contact: Contact::new(asperity, e_star),
         viscosity,
         speed_rad_s: rpm * 2.0 * PI / 60.0,
+        compliance: None,
     };
     Ok(problem)
 }

@@ -31,6 +31,7 @@ fn squeeze_problem(l_over_d: f64) -> FilmProblem {
         contact: Contact::new(AsperityModel::Exact, 1e11),
         viscosity: FilmViscosity::isoviscous(0.01),
         speed_rad_s: 0.0,
+        compliance: None,
     }
 }
 

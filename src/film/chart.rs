@@ -52,6 +52,7 @@ pub fn chart_problem(l_over_d: f64, grid: Grid) -> FilmProblem {
         contact: Contact::new(AsperityModel::Exact, 1e11),
         viscosity: FilmViscosity::isoviscous(0.01),
         speed_rad_s: 1000.0 * 2.0 * PI / 60.0,
+        compliance: None,
     }
 }
 

@@ -106,6 +106,9 @@ pub struct FilmProblem {
     pub viscosity: FilmViscosity,
     /// Journal angular speed ω, rad/s (≥ 0; the shell is fixed).
     pub speed_rad_s: f64,
+    /// Elastic compliance of the shell: the gap opens by δ = C·p under the hydrodynamic
+    /// pressure, solved together with the film (see [`crate::film`]); `None` = rigid shell.
+    pub compliance: Option<crate::elastic::LayerCompliance>,
 }
 
 impl FilmProblem {
@@ -136,6 +139,7 @@ impl FilmProblem {
             ),
             viscosity: FilmViscosity::isoviscous(0.0069),
             speed_rad_s: 1900.0 * PI / 30.0,
+            compliance: None,
         }
     }
 
@@ -199,6 +203,23 @@ impl FilmProblem {
                     allowed: ">= 0 Pa (gauge above cavitation)".into(),
                 });
             }
+        }
+        if let Some(layer) = &self.compliance {
+            layer.validate().map_err(|e| match e {
+                crate::elastic::ElasticError::InvalidInput {
+                    field,
+                    value,
+                    allowed,
+                } => FilmError::InvalidInput {
+                    field: match field {
+                        "thickness_m" => "compliance.thickness_m",
+                        "youngs_modulus_pa" => "compliance.youngs_modulus_pa",
+                        _ => "compliance.poisson_ratio",
+                    },
+                    value,
+                    allowed: allowed.into(),
+                },
+            })?;
         }
         let sigma = self.roughness.sigma_m();
         if !(sigma >= 0.0 && sigma < g.clearance_m) {

@@ -70,7 +70,20 @@
 //!   [`crate::surface`]), and the nominal gap used in h³ and in the shear rate is floored at
 //!   0.5σ. A smooth film that closes (h ≤ 0) is reported as [`FilmError::FilmCollapsed`].
 //! - Barus pressure–viscosity diverges where α·q → 1; that is reported, not hidden.
-//! - Rigid surfaces unless a deformation field δ is given.
+//! - Rigid surfaces unless a deformation field δ is given, or the shell is elastic.
+//!
+//! # Elastic shell
+//!
+//! With [`FilmProblem::compliance`] set (a [`crate::elastic::LayerCompliance`], C = t/E_c),
+//! the gap carries δ_c = C·p_c(u_c) per cell from the *hydrodynamic* pressure (the asperity
+//! pressure does not deform the shell in this model; it still follows the deformed gap),
+//! faces take the mean of their two cells (the cell's own value on the axial edges). δ is
+//! not iterated separately: the Newton iteration updates the geometry from the current
+//! pressure every step, and its Jacobian carries ∂R/∂h_f·∂h_f/∂δ_k·C·dp_k/du_k for every
+//! face (and, in a transient, the storage term) that a pressurised cell k touches, so the
+//! iteration stays Newton (quadratic) and the pattern stays the 5-point one. Because the
+//! residual is then no longer piecewise linear, the elastic iteration backtracks on ‖R‖₂.
+//! Force and moment sensitivities add the asperity chain term dp_a/dh·C·dp/du·du/ds.
 //! - Time steps of constant length (BDF2 restarts with backward Euler when Δt changes).
 
 mod chart;

@@ -162,6 +162,12 @@ pub struct FilmSolver {
     t_z: Vec<f64>,
     dt_z: Vec<f64>,
     deformation: Option<Vec<f64>>,
+    /// Shell compliance C = t/E_c, m/Pa, when the shell is elastic (δ = C·p is then part of
+    /// the film's unknowns, see `update_geometry` and `add_elastic_jacobian`).
+    compliance: Option<f64>,
+    /// Total gap field δ (fixed deformation + C·p) of the last geometry update, m; empty for
+    /// a rigid shell.
+    delta_total: Vec<f64>,
     // Newton state
     u: Vec<f64>,
     res: Vec<f64>,
@@ -298,6 +304,7 @@ impl FilmSolver {
             let a = SparseColMatRef::new(pattern.symbolic.as_ref(), &zeros);
             krylov::scratch(&pattern.lu_symbolic, a, RHS_COLS)
         };
+        let compliance = problem.compliance.map(|l| l.compliance_m_per_pa());
         let coefficients = CoefficientTable::new(
             surface.clone(),
             g.clearance_m,
@@ -337,6 +344,12 @@ impl FilmSolver {
             t_z: vec![0.0; nc * (nz + 1)],
             dt_z: vec![0.0; nc * (nz + 1)],
             deformation: None,
+            compliance,
+            delta_total: if compliance.is_some() {
+                vec![0.0; n]
+            } else {
+                Vec::new()
+            },
             u: vec![0.0; n],
             res: vec![0.0; n],
             values: vec![0.0; nnz],
@@ -619,7 +632,21 @@ impl FilmSolver {
         let d_zeta = self.d_zeta;
         let table = &self.coefficients;
         let mut h_min = f64::INFINITY;
-        let delta = self.deformation.as_deref();
+        // Elastic shell: δ = δ_fixed + C·p(u) from the current pressure (hydrodynamic only;
+        // the asperity pressure does not deform the shell in this model).
+        if let Some(cm) = self.compliance {
+            let mut d = std::mem::take(&mut self.delta_total);
+            for (i, di) in d.iter_mut().enumerate() {
+                let fixed = self.deformation.as_ref().map_or(0.0, |f| f[i]);
+                *di = fixed + cm * self.pressure_of(i);
+            }
+            self.delta_total = d;
+        }
+        let delta = if self.compliance.is_some() {
+            Some(self.delta_total.as_slice())
+        } else {
+            self.deformation.as_deref()
+        };
         let gap = |cos: f64, sin: f64, z: f64| {
             c - (st.ex_m + st.tilt_x * z) * cos - (st.ey_m + st.tilt_y * z) * sin
         };
@@ -778,6 +805,73 @@ impl FilmSolver {
             }
             let _ = nc;
         }
+        if let Some(cm) = self.compliance {
+            self.add_elastic_jacobian(cm, storage);
+        }
+    }
+
+    /// Adds the elastic part of the Jacobian (compliance `cm`, m/Pa): every pressurised cell k
+    /// moves the gap of its own cell and of its four faces through δ_k = C·p_k(u_k), so column
+    /// k gains ∂R_r/∂h_f · ∂h_f/∂δ_k · C · dp_k/du_k for each row r touching a face f of k
+    /// (∂h_f/∂δ_k = ½ on interior faces, where δ_f is the mean of the two cells, 1 on the
+    /// axial edges), plus the storage term ∂(β a₀ θ h_T)/∂h_c · C · dp/du on the diagonal.
+    /// Every touched row is k or one of its neighbours: the pattern does not change.
+    fn add_elastic_jacobian(&mut self, cm: f64, storage: f64) {
+        let nz = self.problem.grid.n_axial;
+        let pp = |x: f64| x.max(0.0);
+        let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
+        let n = self.u.len();
+        for k in 0..n {
+            if self.is_supply[k] || self.u[k] <= 0.0 {
+                continue;
+            }
+            let w = cm * self.dp_du(k);
+            let p = &self.pattern;
+            let nb = p.neighbours[k];
+            let slots = p.slots[k];
+            let u = &self.u;
+            let v = &mut self.values;
+            let is_supply = &self.is_supply;
+            let mut add = |d: usize, val: f64| {
+                let r = nb[d];
+                if r != NONE && !is_supply[r] {
+                    v[slots[d]] += val;
+                }
+            };
+            let j = k / nz;
+            let kk = k % nz;
+            // θ-face k → jp (flux stored at index k).
+            let d = nb[JP];
+            let f = 0.5 * w * (self.dt_th[k] * (pp(u[k]) - pp(u[d])) + self.da_th[k] * th(u[k]));
+            add(SELF, f);
+            add(JP, -f);
+            // θ-face jm → k (flux stored at index jm).
+            let m = nb[JM];
+            let f = 0.5 * w * (self.dt_th[m] * (pp(u[m]) - pp(u[k])) + self.da_th[m] * th(u[m]));
+            add(JM, f);
+            add(SELF, -f);
+            // Axial faces below (kk) and above (kk + 1).
+            let base = j * (nz + 1);
+            if kk == 0 {
+                add(SELF, w * self.dt_z[base] * pp(u[k]));
+            } else {
+                let lo = nb[KM];
+                let f = 0.5 * w * self.dt_z[base + kk] * (pp(u[lo]) - pp(u[k]));
+                add(KM, f);
+                add(SELF, -f);
+            }
+            if kk + 1 == nz {
+                add(SELF, w * self.dt_z[base + nz] * pp(u[k]));
+            } else {
+                let hi = nb[KP];
+                let f = 0.5 * w * self.dt_z[base + kk + 1] * (pp(u[k]) - pp(u[hi]));
+                add(SELF, f);
+                add(KP, -f);
+            }
+            if storage != 0.0 {
+                add(SELF, storage * th(u[k]) * self.dht_cell[k] * w);
+            }
+        }
     }
 
     fn factorize(&mut self) -> Result<(), FilmError> {
@@ -911,6 +1005,10 @@ impl FilmSolver {
                 self.u[c] = self.supply[c];
             }
         }
+        if self.compliance.is_some() {
+            // The gap depends on the starting pressure.
+            self.update_geometry(st)?;
+        }
         let tol = self.settings.tolerance;
         let mut iterations = 0;
         let mut rel;
@@ -950,8 +1048,12 @@ impl FilmSolver {
                     self.factorizations, self.krylov_iterations
                 );
             }
-            for c in 0..n {
-                self.u[c] += self.rhs[c];
+            if self.compliance.is_some() {
+                self.elastic_line_search(st)?;
+            } else {
+                for c in 0..n {
+                    self.u[c] += self.rhs[c];
+                }
             }
         }
         self.has_warm_start = true;
@@ -966,6 +1068,43 @@ impl FilmSolver {
         sol.factorizations = self.factorizations;
         sol.krylov_iterations = self.krylov_iterations;
         Ok(sol)
+    }
+
+    /// Elastic shell: applies the Newton update in `self.rhs` with backtracking on ‖R‖₂.
+    ///
+    /// Why: with δ = C·p the residual is no longer piecewise linear in u. From a poor start
+    /// (e.g. the unloaded film, where dp/du = 0 and the first step is the rigid one) a full
+    /// step can predict rigid-film pressures whose deflection opens the gap by many microns,
+    /// and the undamped iteration then cycles. Halving the step until the residual falls
+    /// (Armijo, factor 1 − 10⁻⁴λ) restores convergence; near the solution the full step is
+    /// accepted and the convergence is quadratic. Leaves the geometry and residual current.
+    fn elastic_line_search(&mut self, st: &JournalState) -> Result<(), FilmError> {
+        let n = self.u.len();
+        let norm2 = |r: &[f64], sup: &[bool]| -> f64 {
+            r.iter()
+                .zip(sup)
+                .filter(|(_, s)| !**s)
+                .map(|(x, _)| x * x)
+                .sum::<f64>()
+                .sqrt()
+        };
+        let r0 = norm2(&self.res, &self.is_supply);
+        let u0 = self.u.clone();
+        let mut lambda = 1.0;
+        loop {
+            for ((u, u0), du) in self.u.iter_mut().zip(&u0).zip(&self.rhs[..n]) {
+                *u = u0 + lambda * du;
+            }
+            self.update_geometry(st)?;
+            self.residual();
+            let r = norm2(&self.res, &self.is_supply);
+            // Smallest step 1/64: beyond, the direction is no use and the next Jacobian (at
+            // the new point) is the better bet.
+            if (r.is_finite() && r <= (1.0 - 1e-4 * lambda) * r0) || lambda <= 1.0 / 64.0 {
+                return Ok(());
+            }
+            lambda *= 0.5;
+        }
     }
 
     /// Cold start: solve the same film on a grid with half the cells each way (recursively)
@@ -1258,8 +1397,11 @@ impl FilmSolver {
                 let dp_du = self.dp_du(c);
                 let dpa_dh = self.dpa_cell[c];
                 let dhc = [-cc, -sc, -z * cc, -z * sc];
+                // Elastic shell: the cell gap also moves with its pressure, dh_c = C·dp_c, so
+                // the asperity pressure changes by dpa/dh·C·dp/du·du/ds as well.
+                let dpa_du = dpa_dh * self.compliance.unwrap_or(0.0) * dp_du;
                 for s in 0..ncols {
-                    let dp = dp_du * self.rhs[s * n + c] + dpa_dh * dhc[s];
+                    let dp = (dp_du + dpa_du) * self.rhs[s * n + c] + dpa_dh * dhc[s];
                     jac[0][s] += dp * cc * da;
                     jac[1][s] += dp * sc * da;
                     jac[2][s] += z * dp * cc * da;

@@ -815,6 +815,7 @@ impl Study {
             ),
             viscosity,
             speed_rad_s: condition.speed_rpm * PI / 30.0,
+            compliance: None,
         }
     }
 }

@@ -121,6 +121,10 @@ impl FilmSolver {
                 self.u[cell] = self.supply[cell];
             }
         }
+        if self.compliance.is_some() {
+            // The gap depends on the predicted pressure.
+            self.update_geometry(&s)?;
+        }
         self.factorizations = 0;
         self.krylov_iterations = 0;
         let mut du = vec![0.0; 3 * n];
@@ -263,12 +267,14 @@ impl FilmSolver {
             let (cc, sc) = (self.cos_c[j], self.sin_c[j]);
             for kk in 0..nz {
                 let cell = j * nz + kk;
-                let dp_du = self.dp_du(cell);
                 let dpa_dh = if sigma > 0.0 {
                     self.dpa_cell[cell]
                 } else {
                     0.0
                 };
+                // Elastic shell: the asperity pressure follows the cell's own pressure through
+                // δ = C·p (zero for a rigid shell).
+                let dp_du = self.dp_du(cell) * (1.0 + dpa_dh * self.compliance.unwrap_or(0.0));
                 let dir = [cc * da, sc * da];
                 let dh = [-cc, -sc];
                 let da_p = dp_du * du[cell];
