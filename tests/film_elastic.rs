@@ -319,3 +319,34 @@ fn edge_pressure_of_a_tilted_journal_converges_with_the_grid_when_elastic() {
         h_min[1]
     );
 }
+
+#[test]
+fn elastic_bordered_time_steps_balance_the_load() {
+    // The bordered step (film + position in one Newton, as the cycle uses it) with the shell
+    // deflecting: a constant 40 kN load from the half-clearance position; every step must
+    // converge and balance the load to its tolerance (1e-6 of the force scale; the reported
+    // force is the film's at the converged u, so allow 1e-5 for the film residual's share).
+    let mut prob = FilmProblem::representative_main_bearing(grid(12, 120));
+    prob.compliance = Some(layer(3.0));
+    let c = prob.geometry.clearance_m;
+    let mut s = solver(prob);
+    let mut st = JournalState::at(0.0, -0.5 * c);
+    s.solve(&st).unwrap();
+    s.begin_transient(1e-4).unwrap();
+    let w = [0.0, -40e3];
+    let mut iterations = Vec::new();
+    for _ in 0..20 {
+        let out = s
+            .solve_step(w, st, None, 40e3, StepSettings::default())
+            .unwrap();
+        let f = out.solution.force_n;
+        assert!((f[0] - w[0]).hypot(f[1] - w[1]) < 1e-5 * 40e3, "{f:?}");
+        iterations.push(out.iterations);
+        st = out.state;
+        s.accept_step();
+    }
+    eprintln!(
+        "bordered elastic steps: iterations {iterations:?}, final ε {:.4}",
+        st.ex_m.hypot(st.ey_m) / c
+    );
+}

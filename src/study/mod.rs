@@ -16,6 +16,7 @@ pub mod sweep;
 pub mod thermal;
 pub mod write;
 
+use crate::elastic::LayerCompliance;
 use crate::engine::{Engine, PressureTrace, SyntheticPressure};
 use crate::film::{BearingGeometry, FilmProblem, Grid, Supply, SupplyFeature};
 use crate::oil::{database, FilmViscosity, Oil, ViscosityModel};
@@ -108,6 +109,12 @@ pub struct BearingSpec {
     pub e_shell_gpa: f64,
     /// Shell lining Poisson ratio.
     pub nu_shell: f64,
+    /// Effective elastic layer thickness of the shell, mm: the shell then deflects by
+    /// δ = p·t/E_c under the film pressure (thin layer on a rigid backing, E = `e_shell_gpa`,
+    /// ν = `nu_shell`, see [`crate::elastic`]). A lumped estimate of lining, steel back and
+    /// housing together. Absent = rigid housing (the default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub elastic_layer_mm: Option<f64>,
     /// Asperity contact model: `exact` Greenwood–Tripp or `paper_fit`.
     #[serde(default = "default_asperity")]
     pub asperity_model: String,
@@ -489,6 +496,15 @@ impl Study {
         ] {
             self.check(f, v, 0.0, 0.499, "0 to 0.499")?;
         }
+        if let Some(t) = b.elastic_layer_mm {
+            self.check(
+                "main_bearings.elastic_layer_mm",
+                t,
+                0.01,
+                20.0,
+                "0.01 to 20 mm",
+            )?;
+        }
         if !matches!(b.asperity_model.as_str(), "exact" | "paper_fit") {
             return Err(self.invalid(
                 "main_bearings.asperity_model",
@@ -815,7 +831,11 @@ impl Study {
             ),
             viscosity,
             speed_rad_s: condition.speed_rpm * PI / 30.0,
-            compliance: None,
+            compliance: b.elastic_layer_mm.map(|t| LayerCompliance {
+                thickness_m: t * 1e-3,
+                youngs_modulus_pa: b.e_shell_gpa * 1e9,
+                poisson_ratio: b.nu_shell,
+            }),
         }
     }
 }
@@ -896,6 +916,36 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("speedrpm"), "{e}");
+    }
+
+    #[test]
+    fn elastic_layer_sets_the_shell_compliance_and_is_range_checked() {
+        // Absent in the default study: rigid shells.
+        let s = default_study();
+        let c = s.condition("1900rpm").unwrap();
+        let p = s.bearing_problem(1, c, &s.cases[0], &DesignOverrides::default(), s.grid());
+        assert!(p.compliance.is_none());
+        let text = DEFAULT_ENGINE_STUDY
+            .replace("nu_shell = 0.33", "nu_shell = 0.33\nelastic_layer_mm = 3.0");
+        let s = Study::parse(&text, Path::new("x.toml")).unwrap();
+        let c = s.condition("1900rpm").unwrap();
+        let p = s.bearing_problem(1, c, &s.cases[0], &DesignOverrides::default(), s.grid());
+        let l = p.compliance.unwrap();
+        assert_eq!(
+            (l.thickness_m, l.youngs_modulus_pa, l.poisson_ratio),
+            (3e-3, 90e9, 0.33)
+        );
+        let text = DEFAULT_ENGINE_STUDY.replace(
+            "nu_shell = 0.33",
+            "nu_shell = 0.33\nelastic_layer_mm = 50.0",
+        );
+        let e = Study::parse(&text, Path::new("x.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("x.toml") && e.contains("main_bearings.elastic_layer_mm"),
+            "{e}"
+        );
     }
 
     #[test]
