@@ -1101,6 +1101,9 @@ impl FilmSolver {
             // Smallest step 1/64: beyond, the direction is no use and the next Jacobian (at
             // the new point) is the better bet.
             if (r.is_finite() && r <= (1.0 - 1e-4 * lambda) * r0) || lambda <= 1.0 / 64.0 {
+                if tracing() {
+                    eprintln!("elastic line search: step {lambda}, |R| {r0:e} -> {r:e}");
+                }
                 return Ok(());
             }
             lambda *= 0.5;
