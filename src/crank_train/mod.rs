@@ -39,7 +39,11 @@
 //!
 //! - Rigid shells: a tilted journal loads a bearing edge, and without elastic deformation the
 //!   edge pressure is not grid-converged (measured at 1900 rpm: 520 MPa on 8 × 64, 870 MPa on
-//!   12 × 120) and the edge film pessimistic.
+//!   12 × 120) and the edge film pessimistic. `[main_bearings] elastic_layer_mm` gives the
+//!   films an elastic shell (thin-layer compliance, [`crate::elastic`]); on one tilted film
+//!   (tilt 2e-4, edge near contact) that brings p_max from 2558 / 2344 / 1787 MPa (rigid) to
+//!   80.1 / 78.5 / 80.7 MPa on 8 × 64 / 12 × 120 / 24 × 240 (tests/film_elastic.rs); the
+//!   coupled cycle itself has not been re-measured with it.
 //! - The first cycle is a start-up (loads ramped from zero); periodicity is judged from the
 //!   second cycle on.
 //! - Cost: each Newton iteration solves all seven films; with exact film sensitivities a step
