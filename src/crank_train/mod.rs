@@ -42,8 +42,11 @@
 //!   12 × 120) and the edge film pessimistic. `[main_bearings] elastic_layer_mm` gives the
 //!   films an elastic shell (thin-layer compliance, [`crate::elastic`]); on one tilted film
 //!   (tilt 2e-4, edge near contact) that brings p_max from 2558 / 2344 / 1787 MPa (rigid) to
-//!   80.1 / 78.5 / 80.7 MPa on 8 × 64 / 12 × 120 / 24 × 240 (tests/film_elastic.rs); the
-//!   coupled cycle itself has not been re-measured with it.
+//!   80.1 / 78.5 / 80.7 MPa on 8 × 64 / 12 × 120 / 24 × 240 (tests/film_elastic.rs). In the
+//!   coupled cycle at 1900 rpm a 1 mm layer gives 242 / 267 MPa and h_min 0.78 / 0.74 µm on
+//!   8 × 64 at 8° / 12 × 120 at 4° (rigid: 554 / 870 MPa, 0.94 / 0.57 µm). With a 3 mm layer
+//!   the train's Newton iteration stalls in the first cycle (264°, residual 45× the
+//!   tolerance) and the run reports that instead of a result.
 //! - The first cycle is a start-up (loads ramped from zero); periodicity is judged from the
 //!   second cycle on.
 //! - Cost: each Newton iteration solves all seven films; with exact film sensitivities a step
