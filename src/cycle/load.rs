@@ -155,6 +155,25 @@ impl LoadDiagram {
             .fold(0.0, f64::max)
     }
 
+    /// Whether `self` is `other` delayed by `shift_deg`: self(φ) = other(φ − shift) for every
+    /// φ, to `tol_n` in each force component. Both are piecewise linear, so comparing at the
+    /// breakpoints of both (self's samples and other's samples + shift) decides it for all φ.
+    /// Diagrams with moments are never matched (moments are not compared).
+    pub fn is_shifted_copy_of(&self, other: &LoadDiagram, shift_deg: f64, tol_n: f64) -> bool {
+        if self.moment_nm.is_some() || other.moment_nm.is_some() {
+            return false;
+        }
+        let close =
+            |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).abs() <= tol_n && (a[1] - b[1]).abs() <= tol_n;
+        self.crank_deg
+            .iter()
+            .all(|&d| close(self.at(d), other.at(d - shift_deg)))
+            && other
+                .crank_deg
+                .iter()
+                .all(|&d| close(self.at(d + shift_deg), other.at(d)))
+    }
+
     /// Load at crank angle `deg` (periodic over 720°, linear between samples).
     pub fn at(&self, deg: f64) -> [f64; 2] {
         let a = deg.rem_euclid(720.0);
@@ -196,6 +215,23 @@ mod tests {
         let w = d.at(630.0);
         assert!((w[0] - 0.0).abs() < 1e-12 && (w[1] - 0.0).abs() < 1e-12);
         assert_eq!(d.at(720.0), d.at(0.0));
+    }
+
+    #[test]
+    fn shifted_copies_are_recognised_at_the_shift_only() {
+        let a = LoadDiagram::rotating(1000.0, 0.5, 0.3, 2.0);
+        // b(φ) = a(φ − 100°): a rotating load started 50° of load angle earlier.
+        let b = LoadDiagram::rotating(1000.0, 0.5, 0.3 - 0.5 * 100f64.to_radians(), 2.0);
+        assert!(b.is_shifted_copy_of(&a, 100.0, 1e-6));
+        assert!(!b.is_shifted_copy_of(&a, 98.0, 1e-6));
+        assert!(!b.is_shifted_copy_of(&a, 0.0, 1e-6));
+        assert!(a.is_shifted_copy_of(&a, 0.0, 0.0));
+        let mut m = a.clone();
+        m.moment_nm = Some(vec![[0.0; 2]; m.crank_deg.len()]);
+        assert!(
+            !m.is_shifted_copy_of(&a, 0.0, 1.0),
+            "moments are never matched"
+        );
     }
 
     #[test]

@@ -134,6 +134,43 @@ pub struct CycleResult {
     pub periodic: bool,
 }
 
+impl CycleResult {
+    /// The same periodic cycle, `shift_deg` later: the records of crank angle φ move to
+    /// φ + shift (wrapped into (0°, 720°], then in order). This is the periodic cycle of a
+    /// bearing with the same film problem whose load diagram is this one's delayed by the
+    /// shift ([`LoadDiagram::is_shifted_copy_of`]), provided the periodic cycle does not depend
+    /// on where it was started and the shift is a whole number of steps. Cycle means, energies
+    /// and the mass balance are unchanged; the angle of the smallest film moves with it.
+    pub fn shifted(&self, shift_deg: f64) -> CycleResult {
+        let wrap = |a: f64| {
+            let w = a.rem_euclid(720.0);
+            // 0° is the end of the previous cycle: record it as 720°.
+            if !(1e-9..=720.0 - 1e-9).contains(&w) {
+                720.0
+            } else {
+                w
+            }
+        };
+        let mut steps: Vec<StepRecord> = self
+            .steps
+            .iter()
+            .map(|r| StepRecord {
+                crank_angle_deg: wrap(r.crank_angle_deg + shift_deg),
+                ..*r
+            })
+            .collect();
+        steps.sort_by(|a, b| a.crank_angle_deg.total_cmp(&b.crank_angle_deg));
+        CycleResult {
+            steps,
+            summary: CycleSummary {
+                min_h_min_crank_deg: wrap(self.summary.min_h_min_crank_deg + shift_deg),
+                ..self.summary
+            },
+            periodic: self.periodic,
+        }
+    }
+}
+
 /// Errors of a cycle run.
 #[derive(Debug, thiserror::Error)]
 pub enum CycleError {

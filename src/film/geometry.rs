@@ -90,7 +90,7 @@ pub struct Supply {
 }
 
 /// Everything that defines one film problem except the journal position.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct FilmProblem {
     /// Bearing geometry.
     pub geometry: BearingGeometry,

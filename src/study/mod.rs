@@ -183,6 +183,17 @@ pub struct Numerics {
     /// Load model.
     #[serde(default)]
     pub load_model: LoadModel,
+    /// With determinate loads, a bearing whose film problem and load diagram repeat an
+    /// earlier bearing's up to a whole number of crank-angle steps (MB5–MB7 of a
+    /// mirror-symmetric six-cylinder engine are MB3–MB1 delayed by 360°) takes that bearing's
+    /// periodic cycle, shifted, instead of being simulated again. Exact up to the periodicity
+    /// tolerance; `false` simulates every bearing.
+    #[serde(default = "default_true")]
+    pub reuse_shifted_bearings: bool,
+}
+
+fn default_true() -> bool {
+    true
 }
 
 fn default_grid() -> String {
@@ -206,6 +217,7 @@ impl Default for Numerics {
             max_cycles: default_cycles(),
             periodicity: default_periodicity(),
             load_model: LoadModel::Determinate,
+            reuse_shifted_bearings: true,
         }
     }
 }

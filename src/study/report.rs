@@ -435,7 +435,7 @@ pub fn write_report(
         w,
         "\n## What the model does not do\n\n\
 - Engine and bearing data are representative (physics.md §7), not the paper's unpublished ones; absolute powers and films differ accordingly, and the comparison is between oils on one engine.\n\
-- {} The thrust bearing beside MB6 is only flagged (axial loads neglected), so the paper's finding that MB6 is worst cannot appear; the default engine's firing order is mirror-symmetric, so mirror bearings (MB1/7, MB2/6, MB3/5) show nearly the same results.\n\
+- {} The thrust bearing beside MB6 is only flagged (axial loads neglected), so the paper's finding that MB6 is worst cannot appear. {}\n\
 - {}; counterweights are neglected.\n\
 - One lumped film temperature per bearing and condition (no temperature field); Barus pressure–viscosity is held constant above {:.0} MPa.\n\
 - Asperity contact: Greenwood–Tripp with the study's roughness; no wear or running-in of the surfaces.\n\n\
@@ -444,6 +444,7 @@ Plots (SVG, and PNG of the same name): `friction.svg` and `asperity_friction.svg
             super::LoadModel::Determinate => "Loads are statically determinate (each throw's force split between its two neighbouring main bearings) and the journals stay aligned: no crankshaft bending, no tilt or moment balance (`numerics.load_model = \"coupled\"` adds them).",
             super::LoadModel::Coupled => "Loads come from the flexible crankshaft (an equivalent Timoshenko beam, Craig–Bampton reduced) on the seven films, with journal tilts and film moments in the balance; with rigid shells the edge pressure under a tilted journal is not grid-converged (the edge film is pessimistic); the equivalent beam's stiffness (`[crankshaft]`) is an estimate, not an FE model of a real crankshaft, and the heat balance (if any) uses the determinate loads.",
         },
+        repeats_sentence(runs),
         match study.main_bearings.elastic_layer_mm {
             None => "Housing and shells are rigid (no elastic deformation)".to_string(),
             Some(t) => format!("Shells deflect as a thin elastic layer on a rigid backing (δ = p·t/E_c per point, t = {t} mm lumped for lining, steel back and housing; hydrodynamic pressure only), not the housing's real, non-local compliance"),
@@ -451,4 +452,26 @@ Plots (SVG, and PNG of the same name): `friction.svg` and `asperity_friction.svg
         crate::oil::DEFAULT_BARUS_LIMIT_PA * 1e-6
     );
     stage.write("report.md", &md)
+}
+
+/// The report's sentence on bearings taken from another bearing's cycle, delayed.
+fn repeats_sentence(runs: &[ConditionRun]) -> String {
+    let mut pairs: Vec<(usize, usize, f64)> = runs
+        .iter()
+        .flat_map(|r| r.bearings.iter())
+        .filter_map(|b| b.shifted_from.map(|(j, s)| (b.bearing, j, s)))
+        .collect();
+    pairs.sort_by(|a, b| a.partial_cmp(b).expect("finite"));
+    pairs.dedup();
+    if pairs.is_empty() {
+        return "Every bearing was simulated.".into();
+    }
+    let list = pairs
+        .iter()
+        .map(|(i, j, s)| format!("MB{i} = MB{j} delayed {s:.0}°"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    format!(
+        "The engine is in-line, so every throw's force is one function of its own firing phase, and under the determinate split identical bearings see the same load diagram delayed: {list}. Those bearings take the simulated bearing's periodic cycle, shifted, instead of being run again (exact up to the periodicity tolerance; `numerics.reuse_shifted_bearings = false` runs them all)."
+    )
 }

@@ -114,6 +114,10 @@ pub struct BearingRun {
     pub film_temperature_c: f64,
     /// The heat balance that set it (`None`: the condition's given rise).
     pub heat_balance: Option<HeatBalance>,
+    /// `Some((bearing, shift_deg))`: not simulated; this is that (1-based) bearing's periodic
+    /// cycle delayed by the shift, because its film problem and load diagram are the same up
+    /// to the shift (`numerics.reuse_shifted_bearings`).
+    pub shifted_from: Option<(usize, f64)>,
 }
 
 /// One operating condition with one oil case.
@@ -260,9 +264,20 @@ pub fn run_condition(
         cycle: 0,
         source: e,
     };
+    // Bearings that repeat an earlier one up to a crank-angle shift: their heat balance (on the
+    // determinate loads, either load model) and, with determinate loads, their cycles are
+    // that bearing's.
+    let twins = if study.numerics.reuse_shifted_bearings {
+        let problems: Vec<_> = (1..=nb)
+            .map(|b| study.bearing_problem_at(b, condition, case, design, settings.grid, given_c))
+            .collect();
+        shifted_twins(&loads, |i, j| problems[i] == problems[j], settings.step_deg)
+    } else {
+        vec![None; nb]
+    };
     // The film temperature per bearing: given, or the heat balance on the balance grid (with
     // the determinate loads for either load model).
-    let temperatures: Vec<(f64, Option<HeatBalance>)> = loads
+    let mut temperatures: Vec<(f64, Option<HeatBalance>)> = loads
         .par_iter()
         .enumerate()
         .map(|(i, load)| {
@@ -270,6 +285,9 @@ pub fn run_condition(
             let Some(bp) = &balance_pattern else {
                 return Ok((given_c, None));
             };
+            if twins[i].is_some() {
+                return Ok((f64::NAN, None)); // filled in from its twin below
+            }
             let oil = study.oil(case, design);
             let hb = solve_heat_balance(
                 condition.oil_temperature_c,
@@ -303,6 +321,11 @@ pub fn run_condition(
             Ok((hb.film_temperature_c, Some(hb)))
         })
         .collect::<Result<_, RunError>>()?;
+    for i in 0..nb {
+        if let Some((j, _)) = twins[i] {
+            temperatures[i] = temperatures[j];
+        }
+    }
     let solver_of = |i: usize| -> Result<FilmSolver, RunError> {
         let problem = study.bearing_problem_at(
             i + 1,
@@ -323,18 +346,45 @@ pub fn run_condition(
             clearance_m: solver.problem().geometry.clearance_m,
             film_temperature_c: temperatures[i].0,
             heat_balance: temperatures[i].1,
+            shifted_from: None,
         };
     let bearings: Vec<BearingRun> = match study.numerics.load_model {
-        LoadModel::Determinate => loads
-            .into_par_iter()
-            .enumerate()
-            .map(|(i, load)| {
-                let mut solver = solver_of(i)?;
-                let cycle = run_cycles(&mut solver, &load, cycle_settings, |f| report(i, f))
-                    .map_err(|e| fail(i + 1, e))?;
-                Ok(bearing_run(i, load, cycle, &solver))
-            })
-            .collect::<Result<_, RunError>>()?,
+        LoadModel::Determinate => {
+            let mut runs: Vec<Option<BearingRun>> = loads
+                .par_iter()
+                .enumerate()
+                .map(|(i, load)| {
+                    if twins[i].is_some() {
+                        report(i, 1.0);
+                        return Ok(None);
+                    }
+                    let mut solver = solver_of(i)?;
+                    let cycle = run_cycles(&mut solver, load, cycle_settings, |f| report(i, f))
+                        .map_err(|e| fail(i + 1, e))?;
+                    Ok(Some(bearing_run(i, load.clone(), cycle, &solver)))
+                })
+                .collect::<Result<_, RunError>>()?;
+            let mut out: Vec<BearingRun> = Vec::with_capacity(nb);
+            for (i, load) in loads.into_iter().enumerate() {
+                let run = match twins[i] {
+                    None => runs[i].take().expect("simulated above"),
+                    Some((j, shift)) => {
+                        let from = &out[j];
+                        BearingRun {
+                            bearing: i + 1,
+                            load,
+                            cycle: from.cycle.shifted(shift),
+                            clearance_m: from.clearance_m,
+                            film_temperature_c: temperatures[i].0,
+                            heat_balance: temperatures[i].1,
+                            shifted_from: Some((j + 1, shift)),
+                        }
+                    }
+                };
+                out.push(run);
+            }
+            out
+        }
         LoadModel::Coupled => {
             let mut solvers: Vec<FilmSolver> = (0..nb)
                 .into_par_iter()
@@ -377,6 +427,31 @@ pub fn run_condition(
         bearings,
         wall_s: start.elapsed().as_secs_f64(),
     })
+}
+
+/// For each bearing, the earliest bearing it repeats: `Some((j, shift_deg))` (0-based `j`, not
+/// itself a repeat) when `same_problem(i, j)` and load `i` is load `j` delayed by a whole
+/// number of steps of `step_deg` (to 1e-9 of the larger peak load: the same arithmetic up to
+/// round-off, nothing looser).
+fn shifted_twins(
+    loads: &[LoadDiagram],
+    same_problem: impl Fn(usize, usize) -> bool,
+    step_deg: f64,
+) -> Vec<Option<(usize, f64)>> {
+    let steps = (720.0 / step_deg).round() as usize;
+    let mut twins: Vec<Option<(usize, f64)>> = vec![None; loads.len()];
+    for i in 0..loads.len() {
+        twins[i] = (0..i)
+            .filter(|&j| twins[j].is_none() && same_problem(i, j))
+            .find_map(|j| {
+                let tol = 1e-9 * loads[i].max_load_n().max(loads[j].max_load_n());
+                (0..steps)
+                    .map(|k| k as f64 * step_deg)
+                    .find(|&s| loads[i].is_shifted_copy_of(&loads[j], s, tol))
+                    .map(|s| (j, s))
+            });
+    }
+    twins
 }
 
 /// The coupled load model: the study's reduced crankshaft on the seven films

@@ -50,6 +50,11 @@ pub struct BearingRow {
     pub temperature_rise_k: f64,
     /// Cycle-mean oil flow through the bearing edges, l/min.
     pub edge_flow_lpm: f64,
+    /// Empty when simulated; else the bearing whose periodic cycle this is, delayed by
+    /// `shift_deg` (same film problem, same load diagram up to the shift).
+    pub shifted_from_bearing: Option<usize>,
+    /// The delay of that copy, degrees crank angle.
+    pub shift_deg: Option<f64>,
 }
 
 /// Rows of `bearings.csv` for one condition run.
@@ -94,6 +99,8 @@ pub fn bearing_rows(run: &ConditionRun) -> Vec<BearingRow> {
                 film_temperature_c: b.film_temperature_c,
                 temperature_rise_k: b.film_temperature_c - run.supply_temperature_c,
                 edge_flow_lpm: s.mean_edge_flow_m3_s * 6e4,
+                shifted_from_bearing: b.shifted_from.map(|t| t.0),
+                shift_deg: b.shifted_from.map(|t| t.1),
             }
         })
         .collect()
