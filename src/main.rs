@@ -700,6 +700,11 @@ struct StepRow {
     contact_ratio: f64,
     supply_flow_lpm: f64,
     edge_flow_lpm: f64,
+    tilt_x_urad: f64,
+    tilt_y_urad: f64,
+    moment_x_nm: f64,
+    moment_y_nm: f64,
+    h_min_z_mm: f64,
 }
 
 fn transient(a: &TransientArgs) -> Result<()> {
@@ -787,6 +792,11 @@ fn transient(a: &TransientArgs) -> Result<()> {
             contact_ratio: r.contact_ratio,
             supply_flow_lpm: r.supply_flow_m3_s * 60e3,
             edge_flow_lpm: r.edge_flow_m3_s * 60e3,
+            tilt_x_urad: r.tilt[0] * 1e6,
+            tilt_y_urad: r.tilt[1] * 1e6,
+            moment_x_nm: r.moment_nm[0],
+            moment_y_nm: r.moment_nm[1],
+            h_min_z_mm: r.h_min_z_m * 1e3,
         })
         .collect();
     stage.write_csv("steps.csv", &rows)?;
@@ -1009,8 +1019,19 @@ fn run_study(a: &RunArgs) -> Result<()> {
         }
     });
     let mut stage = StagedOutput::new(&out)?;
-    let jobs: Vec<(usize, usize)> = (0..conditions.len())
-        .flat_map(|i| (0..cases.len()).map(move |j| (i, j)))
+    // (condition, case, at the given rise instead of the heat balance)
+    let compare_given = !single
+        && study.thermal.model == lubeopt::study::thermal::ThermalModel::HeatBalance
+        && study.thermal.compare_with_given;
+    let mut given_study = study.clone();
+    given_study.thermal.model = lubeopt::study::thermal::ThermalModel::Given;
+    let jobs: Vec<(usize, usize, bool)> = [false, true]
+        .into_iter()
+        .filter(|&g| !g || compare_given)
+        .flat_map(|g| {
+            let nj = cases.len();
+            (0..conditions.len()).flat_map(move |i| (0..nj).map(move |j| (i, j, g)))
+        })
         .collect();
     let bar = indicatif::ProgressBar::new(1000 * jobs.len() as u64);
     bar.set_style(
@@ -1040,7 +1061,7 @@ fn run_study(a: &RunArgs) -> Result<()> {
         use rayon::prelude::*;
         jobs.par_iter()
             .enumerate()
-            .map(|(k, &(i, j))| {
+            .map(|(k, &(i, j, given))| {
                 let (c, case) = (&conditions[i], &cases[j]);
                 let report = |f: f64| {
                     done[k].store((f * 1000.0) as u64, std::sync::atomic::Ordering::Relaxed);
@@ -1051,7 +1072,7 @@ fn run_study(a: &RunArgs) -> Result<()> {
                     bar.set_position(total);
                 };
                 let r = run_condition(
-                    &study,
+                    if given { &given_study } else { &study },
                     c,
                     case,
                     &DesignOverrides::default(),
@@ -1064,10 +1085,18 @@ fn run_study(a: &RunArgs) -> Result<()> {
             })
             .collect()
     });
-    for (run, &(i, j)) in results.into_iter().zip(&jobs) {
+    let mut given_runs: Vec<ConditionRun> = Vec::new();
+    for (run, &(i, j, given)) in results.into_iter().zip(&jobs) {
         let (c, case) = (&conditions[i], &cases[j]);
         match run {
+            Ok(run) if given => given_runs.push(run),
             Ok(run) => runs.push(run),
+            Err(e) if given => {
+                bar.suspend(|| {
+                    eprintln!("error: {e} (at the given rise; left out of the comparison)")
+                });
+                failures.push(format!("{} ({}, given rise): {e}", c.name, case.name));
+            }
             // One condition's failure does not throw away the others of a study: it is
             // reported here, in report.md, and by the exit status.
             Err(e) if !single => {
@@ -1128,6 +1157,7 @@ fn run_study(a: &RunArgs) -> Result<()> {
         &mut stage,
         &study,
         &runs,
+        &given_runs,
         settings,
         start.elapsed().as_secs_f64(),
         &failures,

@@ -89,6 +89,50 @@ fn transient_writes_results_and_prints_the_documented_summary() {
 }
 
 #[test]
+fn moments_in_the_diagram_tilt_the_journal_until_the_film_balances_them() {
+    let d = tmp("moment");
+    let diagram = d.join("load.csv");
+    std::fs::write(
+        &diagram,
+        "crank_angle_deg,fx_n,fy_n,mx_nm,my_nm\n0,0,-10000,0,-4\n360,5000,-30000,2,-12\n",
+    )
+    .unwrap();
+    let out = d.join("result");
+    let o = run(&diagram, &out, &["--format", "json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(out.join("steps.csv")).unwrap();
+    let mut rdr = csv::Reader::from_reader(text.as_bytes());
+    let h = rdr.headers().unwrap().clone();
+    let col = |n: &str| h.iter().position(|x| x == n).unwrap();
+    let (ia, my, ty) = (
+        col("crank_angle_deg"),
+        col("moment_y_nm"),
+        col("tilt_y_urad"),
+    );
+    let mut rows = 0;
+    for r in rdr.records() {
+        let r = r.unwrap();
+        let a: f64 = r[ia].parse().unwrap();
+        // The applied moment, linear between the two samples over 720° (periodic).
+        let t = if a <= 360.0 {
+            a / 360.0
+        } else {
+            (720.0 - a) / 360.0
+        };
+        let m_applied = -4.0 + t * (-12.0 + 4.0);
+        let m: f64 = r[my].parse().unwrap();
+        // Balanced to the step tolerance (1e-6 of the largest load, times L/2).
+        assert!(
+            (m - m_applied).abs() < 1e-6 * 30_500.0 * 0.02 * 1.01,
+            "at {a}°: {m} vs {m_applied}"
+        );
+        assert!(r[ty].parse::<f64>().unwrap().abs() > 0.0);
+        rows += 1;
+    }
+    assert_eq!(rows, 90);
+}
+
+#[test]
 fn malformed_diagram_is_an_input_error_and_old_results_survive() {
     let d = tmp("bad");
     let out = d.join("result");

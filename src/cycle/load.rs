@@ -9,7 +9,9 @@ pub struct LoadDiagram {
     pub crank_deg: Vec<f64>,
     /// Force [Fx, Fy] in the bearing frame, N.
     pub force_n: Vec<[f64; 2]>,
-    /// Moments [Mx, My], N·m (read, not yet balanced).
+    /// Moments [Mx, My] the journal puts on the film about the mid-plane, N·m, as the film
+    /// defines them ([`crate::film::FilmSolution::moment_nm`]: ∬ z·(dFx, dFy)); balanced by
+    /// the journal's tilt.
     pub moment_nm: Option<Vec<[f64; 2]>>,
 }
 
@@ -176,6 +178,25 @@ impl LoadDiagram {
 
     /// Load at crank angle `deg` (periodic over 720°, linear between samples).
     pub fn at(&self, deg: f64) -> [f64; 2] {
+        self.interpolate(&self.force_n, deg)
+    }
+
+    /// Moment at crank angle `deg` ([0, 0] without moments), interpolated as [`Self::at`].
+    pub fn moment_at(&self, deg: f64) -> [f64; 2] {
+        match &self.moment_nm {
+            Some(m) => self.interpolate(m, deg),
+            None => [0.0, 0.0],
+        }
+    }
+
+    /// Whether the diagram has a moment other than zero.
+    pub fn has_moments(&self) -> bool {
+        self.moment_nm
+            .as_ref()
+            .is_some_and(|m| m.iter().any(|v| v[0] != 0.0 || v[1] != 0.0))
+    }
+
+    fn interpolate(&self, values: &[[f64; 2]], deg: f64) -> [f64; 2] {
         let a = deg.rem_euclid(720.0);
         let n = self.crank_deg.len();
         let first = self.crank_deg[0];
@@ -191,11 +212,11 @@ impl LoadDiagram {
             } else {
                 0.0
             };
-            return lerp(self.force_n[n - 1], self.force_n[0], t);
+            return lerp(values[n - 1], values[0], t);
         }
         let i = self.crank_deg.partition_point(|&x| x <= a).clamp(1, n - 1);
         let (a0, a1) = (self.crank_deg[i - 1], self.crank_deg[i]);
-        lerp(self.force_n[i - 1], self.force_n[i], (a - a0) / (a1 - a0))
+        lerp(values[i - 1], values[i], (a - a0) / (a1 - a0))
     }
 }
 

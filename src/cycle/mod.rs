@@ -11,16 +11,20 @@
 //! m·ẍ (second-order difference; m = 0 by default, a quasi-static balance) equals the
 //! applied load; the squeeze term and the
 //! cavitation history enter through the backward-Euler storage term of the film (first order
-//! in time). The journal is aligned (tilts zero) and the moments of the diagram, if given, are
-//! not balanced yet.
+//! in time). Without moments in the diagram the journal stays aligned (tilts zero) and each step
+//! is one bordered Newton iteration over film and position; with moments, each step solves
+//! the force and moment balance over [e_x, e_y, γ_x, γ_y] ([`solve_force_moment_balance`]),
+//! the tilt rate entering through the storage term like the squeeze; the tilt's rotary
+//! inertia is neglected.
 
 mod load;
 
 pub use load::{LoadDiagram, LoadError};
 
 use crate::film::{
-    solve_force_balance_with_inertia, EquilibriumSettings, FilmError, FilmSolution, FilmSolver,
-    JournalInertia, JournalState, LoadTarget, SensitivityMode, StepSettings,
+    solve_force_balance_with_inertia, solve_force_moment_balance, EquilibriumSettings, FilmError,
+    FilmSolution, FilmSolver, JournalInertia, JournalState, LoadTarget, SensitivityMode,
+    StepSettings,
 };
 use std::time::Instant;
 
@@ -244,9 +248,11 @@ pub fn run_cycles(
     };
 
     // Initial condition: the steady film under the load at 0° (or a centred journal).
+    let moments = diagram.has_moments();
+    let half = 0.5 * solver.problem().geometry.length_m;
     let mut fs = solver.settings();
     fs.sensitivities = SensitivityMode::Approximate;
-    fs.tilt_sensitivities = false;
+    fs.tilt_sensitivities = moments;
     solver.set_settings(fs);
     let w0 = diagram.at(0.0);
     let mut state = if w0[0].hypot(w0[1]) > 1e-6 * scale {
@@ -262,6 +268,20 @@ pub fn run_cycles(
     } else {
         JournalState::at(0.0, 0.0)
     };
+    if moments {
+        // The steady tilted state under the load and moment at 0°, if the film finds one.
+        if let Ok(eq) = solve_force_moment_balance(
+            solver,
+            LoadTarget { force_n: w0 },
+            diagram.moment_at(0.0),
+            state,
+            EquilibriumSettings::default(),
+            scale,
+            None,
+        ) {
+            state = eq.state;
+        }
+    }
     solver.set_settings(fs);
     solver.solve(&state).map_err(film_err(0.0, 1))?;
     solver.begin_transient(dt).map_err(film_err(0.0, 1))?;
@@ -281,6 +301,35 @@ pub fn run_cycles(
         for i in 1..=n_steps {
             let crank = i as f64 * settings.step_deg;
             let w = diagram.at(crank);
+            if moments {
+                let inertia = JournalInertia {
+                    mass_kg: settings.journal_mass_kg,
+                    dt_s: dt,
+                    x_n: [state.ex_m, state.ey_m],
+                    x_nm1: [prev.ex_m, prev.ey_m],
+                };
+                let (next, sol, its, fac, sub) = moment_step(
+                    solver,
+                    diagram,
+                    (crank, settings.step_deg),
+                    (state, prev),
+                    inertia,
+                    eq_settings,
+                    scale,
+                )
+                .map_err(film_err(crank % 720.0, cycle))?;
+                if sub {
+                    fallbacks += 1;
+                } else {
+                    solver.accept_step();
+                }
+                newton += its;
+                facts += fac;
+                prev = state;
+                state = next;
+                steps.push(record(crank, w, &state, &sol));
+                continue;
+            }
             // Linear extrapolation of the orbit as the starting guess.
             let guess =
                 JournalState::at(2.0 * state.ex_m - prev.ex_m, 2.0 * state.ey_m - prev.ey_m);
@@ -369,7 +418,15 @@ pub fn run_cycles(
             state = next;
             steps.push(record(crank, w, &state, &sol));
         }
-        let residual = (state.ex_m - cycle_start.ex_m).hypot(state.ey_m - cycle_start.ey_m) / c;
+        // The larger of the two edges' moves (the centre's for an aligned journal).
+        let residual = [-half, half]
+            .iter()
+            .map(|&z| {
+                (state.ex_m - cycle_start.ex_m + z * (state.tilt_x - cycle_start.tilt_x))
+                    .hypot(state.ey_m - cycle_start.ey_m + z * (state.tilt_y - cycle_start.tilt_y))
+            })
+            .fold(0.0, f64::max)
+            / c;
         cycle_start = state;
         result.steps = steps;
         result.summary = summarize(&result.steps, dt, cycle, residual, newton, facts);
@@ -446,6 +503,112 @@ fn substeps(
     }
     solver.set_time_step(dt)?;
     Ok((cur, out.expect("at least one sub-step"), its))
+}
+
+/// One step of a diagram with moments: the force and moment balance from the linearly
+/// extrapolated state, then from the last state, then in 4 and 16 accepted sub-steps.
+/// Returns the state, its film, Newton iterations, factorizations and whether sub-steps were
+/// taken (they are accepted as they go; otherwise the caller accepts the step).
+fn moment_step(
+    solver: &mut FilmSolver,
+    diagram: &LoadDiagram,
+    (crank, step_deg): (f64, f64),
+    (state, prev): (JournalState, JournalState),
+    inertia: JournalInertia,
+    eq_settings: EquilibriumSettings,
+    scale: f64,
+) -> Result<(JournalState, FilmSolution, usize, usize, bool), FilmError> {
+    let load = LoadTarget {
+        force_n: diagram.at(crank),
+    };
+    let m = diagram.moment_at(crank);
+    let guess = JournalState {
+        ex_m: 2.0 * state.ex_m - prev.ex_m,
+        ey_m: 2.0 * state.ey_m - prev.ey_m,
+        tilt_x: 2.0 * state.tilt_x - prev.tilt_x,
+        tilt_y: 2.0 * state.tilt_y - prev.tilt_y,
+    };
+    let solve = |solver: &mut FilmSolver, from: JournalState| {
+        solve_force_moment_balance(solver, load, m, from, eq_settings, scale, Some(inertia))
+    };
+    let first = solve(solver, guess).or_else(|_| {
+        solver.reset();
+        solve(solver, state)
+    });
+    if let Ok(eq) = first {
+        return Ok((
+            eq.state,
+            eq.solution,
+            eq.iterations,
+            eq.factorizations,
+            false,
+        ));
+    }
+    let checkpoint = solver.transient_checkpoint();
+    let dt = inertia.dt_s;
+    let mut last_err = None;
+    for n in [4usize, 16] {
+        if let Some(cp) = &checkpoint {
+            solver.restore_transient(cp);
+        }
+        solver.reset();
+        let h = dt / n as f64;
+        solver.set_time_step(h)?;
+        let (mut cur, mut before) = (state, prev);
+        // The old level one sub-step back, on the line between the last two steps.
+        let f = 1.0 / n as f64;
+        before.ex_m = state.ex_m - f * (state.ex_m - prev.ex_m);
+        before.ey_m = state.ey_m - f * (state.ey_m - prev.ey_m);
+        let mut out = None;
+        let mut its = 0;
+        let mut facs = 0;
+        for k in 1..=n {
+            let a = crank - step_deg + step_deg * k as f64 / n as f64;
+            let sub_inertia = JournalInertia {
+                dt_s: h,
+                x_n: [cur.ex_m, cur.ey_m],
+                x_nm1: [before.ex_m, before.ey_m],
+                ..inertia
+            };
+            match solve_force_moment_balance(
+                solver,
+                LoadTarget {
+                    force_n: diagram.at(a),
+                },
+                diagram.moment_at(a),
+                cur,
+                EquilibriumSettings {
+                    max_iterations: 60,
+                    ..eq_settings
+                },
+                scale,
+                Some(sub_inertia),
+            ) {
+                Ok(eq) => {
+                    solver.accept_step();
+                    its += eq.iterations;
+                    facs += eq.factorizations;
+                    before = cur;
+                    cur = eq.state;
+                    out = Some(eq.solution);
+                }
+                Err(e) => {
+                    last_err = Some(e);
+                    out = None;
+                    break;
+                }
+            }
+        }
+        if let Some(sol) = out {
+            solver.set_time_step(dt)?;
+            return Ok((cur, sol, its, facs, true));
+        }
+    }
+    if let Some(cp) = &checkpoint {
+        solver.restore_transient(cp);
+    }
+    solver.set_time_step(dt)?;
+    Err(last_err.expect("a sub-step failed"))
 }
 
 /// Keeps a trial position within the admissible eccentricity (as the equilibrium does).

@@ -264,28 +264,12 @@ pub(crate) fn position_newton(
         let r = [sol.force_n[0] + fi[0] - w[0], sol.force_n[1] + fi[1] - w[1]];
         let err = r[0].hypot(r[1]) / force_scale;
         if err <= settings.tolerance {
-            let e = state.ex_m.hypot(state.ey_m);
-            let att = (state.ey_m.atan2(state.ex_m) - w[1].atan2(w[0])).rem_euclid(2.0 * PI);
-            return Ok(Equilibrium {
-                state,
-                eccentricity_ratio: e / c,
-                attitude_rad: if att > PI { att - 2.0 * PI } else { att },
-                solution: sol,
-                iterations: it,
-                factorizations,
-                residual: err,
-            });
+            return Ok(converged(state, w, c, sol, it, factorizations, err));
         }
         if it == settings.max_iterations {
             break;
         }
-        // Position iterates can cycle between cavitation/contact sets (a non-smooth force):
-        // halve the step when two iterations made no progress, grow it back otherwise.
-        damping = if history.len() >= 2 && err > 0.9 * history[history.len() - 2] {
-            (0.5 * damping).max(1.0 / 16.0)
-        } else {
-            (2.0 * damping).min(1.0)
-        };
+        damping = next_damping(&history, err, damping);
         history.push(err);
         last_err = err;
         let e_now = state.ex_m.hypot(state.ey_m);
@@ -331,4 +315,185 @@ pub(crate) fn position_newton(
         iterations: settings.max_iterations,
         residual: last_err,
     })
+}
+
+/// Newton on the whole journal state [e_x, e_y, γ_x, γ_y] for film force = `load` and film
+/// moment = `moment_nm` (both the journal's action on the film, the moment as
+/// [`FilmSolution::moment_nm`] defines it: ∬ z·dF about the mid-plane), with journal inertia
+/// on the translations if given (the tilt's rotary inertia is neglected). Works for steady and
+/// transient solves; the solver must compute tilt sensitivities (`tilt_sensitivities`).
+///
+/// The iteration is scaled in edge displacements (γ·L/2, m) and moment residuals over L/2
+/// (N), so that force and moment rows weigh alike. Steps are limited so that no edge moves
+/// more than a quarter clearance, trial states keep both edges inside the admissible
+/// eccentricity (rough films up to 2σ into the asperities), and the step is halved when two
+/// iterations make no progress (the film force is only piecewise smooth).
+pub fn solve_force_moment_balance(
+    solver: &mut FilmSolver,
+    load: LoadTarget,
+    moment_nm: [f64; 2],
+    mut state: JournalState,
+    settings: EquilibriumSettings,
+    force_scale: f64,
+    inertia: Option<JournalInertia>,
+) -> Result<Equilibrium, FilmError> {
+    let g = solver.problem().geometry;
+    let (c, half) = (g.clearance_m, 0.5 * g.length_m);
+    let sigma = solver.problem().roughness.sigma_m();
+    let e_max = if sigma > 0.0 {
+        c + 2.0 * sigma
+    } else {
+        c * SMOOTH_EPS_MAX
+    };
+    let edges_inside = |s: &JournalState| {
+        [-1.0, 1.0]
+            .iter()
+            .all(|&k| (s.ex_m + k * half * s.tilt_x).hypot(s.ey_m + k * half * s.tilt_y) < e_max)
+    };
+    let w = load.force_n;
+    let mut accepted: Option<JournalState> = None;
+    let mut history: Vec<f64> = Vec::new();
+    let mut damping = 1.0_f64;
+    let mut factorizations = 0;
+    let mut last_err = f64::INFINITY;
+    let mut it = 0;
+    while it <= settings.max_iterations {
+        let sol = match solver.solve(&state) {
+            Ok(sol) => sol,
+            Err(
+                e @ (FilmError::PiezoviscousDivergence { .. }
+                | FilmError::FilmCollapsed { .. }
+                | FilmError::NotConverged { .. }),
+            ) => match accepted {
+                // Back halfway towards the last state the film could take.
+                Some(good) if !same_state(&state, &good, 1e-6 * c, half) => {
+                    state = midway(&state, &good);
+                    solver.reset();
+                    it += 1;
+                    continue;
+                }
+                _ => return Err(e),
+            },
+            Err(e) => return Err(e),
+        };
+        accepted = Some(state);
+        factorizations += sol.factorizations;
+        let fi = inertia.map_or([0.0, 0.0], |m| m.force([state.ex_m, state.ey_m]));
+        let r = [
+            sol.force_n[0] + fi[0] - w[0],
+            sol.force_n[1] + fi[1] - w[1],
+            (sol.moment_nm[0] - moment_nm[0]) / half,
+            (sol.moment_nm[1] - moment_nm[1]) / half,
+        ];
+        let err = r.iter().map(|v| v.abs()).fold(0.0, f64::max) / force_scale;
+        if err <= settings.tolerance {
+            return Ok(converged(state, w, c, sol, it, factorizations, err));
+        }
+        if it == settings.max_iterations {
+            last_err = err;
+            break;
+        }
+        damping = next_damping(&history, err, damping);
+        history.push(err);
+        last_err = err;
+        let Some(jac) = sol.sensitivities.map(|s| s.jacobian) else {
+            break;
+        };
+        let k_m = inertia.map_or(0.0, |m| m.mass_kg / (m.dt_s * m.dt_s));
+        // In the scaled unknowns y = [e_x, e_y, γ_x·L/2, γ_y·L/2] and residual rows.
+        let a = nalgebra::Matrix4::from_fn(|i, j| {
+            let row = if i >= 2 { 1.0 / half } else { 1.0 };
+            let col = if j >= 2 { 1.0 / half } else { 1.0 };
+            jac[i][j] * row * col + if i == j && i < 2 { k_m } else { 0.0 }
+        });
+        let Some(dy) = a
+            .lu()
+            .solve(&nalgebra::Vector4::new(-r[0], -r[1], -r[2], -r[3]))
+        else {
+            break;
+        };
+        let mut dy = dy * damping;
+        // No edge moves more than a quarter clearance per iteration.
+        let edge_move = [-1.0, 1.0]
+            .iter()
+            .map(|&k| (dy[0] + k * dy[2]).hypot(dy[1] + k * dy[3]))
+            .fold(0.0, f64::max);
+        if edge_move > 0.25 * c {
+            dy *= 0.25 * c / edge_move;
+        }
+        let mut next = JournalState {
+            ex_m: state.ex_m + dy[0],
+            ey_m: state.ey_m + dy[1],
+            tilt_x: state.tilt_x + dy[2] / half,
+            tilt_y: state.tilt_y + dy[3] / half,
+        };
+        // Inside the admissible region at both edges: halve towards the current state.
+        let mut tries = 0;
+        while !edges_inside(&next) && tries < 30 {
+            next = midway(&next, &state);
+            tries += 1;
+        }
+        if !edges_inside(&next) {
+            break;
+        }
+        state = next;
+        it += 1;
+    }
+    Err(FilmError::NotConverged {
+        iterations: settings.max_iterations,
+        residual: last_err,
+    })
+}
+
+/// Whether two states differ by less than `tol` (m) at both edges (±`half` from the
+/// mid-plane).
+fn same_state(a: &JournalState, b: &JournalState, tol: f64, half: f64) -> bool {
+    [-1.0, 1.0].iter().all(|&k| {
+        (a.ex_m - b.ex_m + k * half * (a.tilt_x - b.tilt_x))
+            .hypot(a.ey_m - b.ey_m + k * half * (a.tilt_y - b.tilt_y))
+            < tol
+    })
+}
+
+/// The state halfway between two.
+fn midway(a: &JournalState, b: &JournalState) -> JournalState {
+    JournalState {
+        ex_m: 0.5 * (a.ex_m + b.ex_m),
+        ey_m: 0.5 * (a.ey_m + b.ey_m),
+        tilt_x: 0.5 * (a.tilt_x + b.tilt_x),
+        tilt_y: 0.5 * (a.tilt_y + b.tilt_y),
+    }
+}
+
+/// The equilibrium record of a converged state.
+fn converged(
+    state: JournalState,
+    w: [f64; 2],
+    c: f64,
+    solution: FilmSolution,
+    iterations: usize,
+    factorizations: usize,
+    residual: f64,
+) -> Equilibrium {
+    let e = state.ex_m.hypot(state.ey_m);
+    let att = (state.ey_m.atan2(state.ex_m) - w[1].atan2(w[0])).rem_euclid(2.0 * PI);
+    Equilibrium {
+        state,
+        eccentricity_ratio: e / c,
+        attitude_rad: if att > PI { att - 2.0 * PI } else { att },
+        solution,
+        iterations,
+        factorizations,
+        residual,
+    }
+}
+
+/// Iterates can cycle between cavitation/contact sets (a non-smooth force): halve the step
+/// when two iterations made no progress, grow it back otherwise.
+fn next_damping(history: &[f64], err: f64, damping: f64) -> f64 {
+    if history.len() >= 2 && err > 0.9 * history[history.len() - 2] {
+        (0.5 * damping).max(1.0 / 16.0)
+    } else {
+        (2.0 * damping).min(1.0)
+    }
 }

@@ -97,8 +97,9 @@ mod solver;
 
 pub use chart::{chart_point, chart_problem, chart_quantities, ChartPoint};
 pub use equilibrium::{
-    solve_equilibrium, solve_force_balance, solve_force_balance_with_inertia, Equilibrium,
-    EquilibriumSettings, JournalInertia, LoadTarget, SMOOTH_EPS_MAX,
+    solve_equilibrium, solve_force_balance, solve_force_balance_with_inertia,
+    solve_force_moment_balance, Equilibrium, EquilibriumSettings, JournalInertia, LoadTarget,
+    SMOOTH_EPS_MAX,
 };
 pub use geometry::{BearingGeometry, FilmProblem, Grid, JournalState, Supply, SupplyFeature};
 pub use pattern::FilmPattern;

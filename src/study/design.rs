@@ -622,10 +622,15 @@ pub struct StudyProblem<'a> {
 impl<'a> StudyProblem<'a> {
     /// The problem at the given fidelity.
     pub fn new(study: &'a Study, spec: &'a OptimizeSpec, settings: RunSettings) -> Self {
+        // A grade index ranges over [−½, n − ½] for the search, so that rounding gives each
+        // of the n choices the same width (on [0, n − 1] the end choices would get half).
         let bounds = spec
             .variables
             .iter()
-            .map(|v| Bounds::new(v.lower, v.upper))
+            .map(|v| match &v.choices {
+                Some(_) if v.name == "grade" => Bounds::new(v.lower - 0.5, v.upper + 0.5),
+                _ => Bounds::new(v.lower, v.upper),
+            })
             .collect();
         let quantities = (0..spec.variables.len())
             .map(|i| spec.quantity(i, study.bearings()))
@@ -937,8 +942,8 @@ impl Problem for StudyProblem<'_> {
         margin_columns(self.spec).len()
     }
     fn snap(&self, x: &mut [f64]) {
-        if let Some((i, _)) = self.spec.grade_variable() {
-            x[i] = self.bounds[i].clamp(x[i].round());
+        if let Some((i, g)) = self.spec.grade_variable() {
+            x[i] = x[i].round().clamp(0.0, (g.len() - 1) as f64);
         }
     }
     fn evaluate(&self, x: &[f64]) -> Evaluation {
@@ -1114,6 +1119,27 @@ mod tests {
             other => panic!("{other:?}"),
         }
         assert!(!e.is_feasible());
+    }
+
+    #[test]
+    fn every_grade_choice_gets_the_same_share_of_the_search_range() {
+        let s = study(
+            "[[optimize.variable]]\nname = \"grade\"\nchoices = [\"0W-16\", \"0W-20\", \"5W-30\", \"15W-40\"]",
+        )
+        .unwrap();
+        let spec = s.optimize.as_ref().unwrap();
+        let p = StudyProblem::new(&s, spec, spec.explore_settings(&s));
+        let b = p.bounds()[0];
+        // Evenly spaced points over the search range, snapped: each choice takes a quarter
+        // (on [0, 3] the two end choices would take a sixth each).
+        let n = 4000;
+        let mut count = [0usize; 4];
+        for k in 0..n {
+            let mut x = vec![b.lower + (k as f64 + 0.5) / n as f64 * b.span()];
+            p.snap(&mut x);
+            count[x[0] as usize] += 1;
+        }
+        assert!(count.iter().all(|&c| c.abs_diff(n / 4) <= 1), "{count:?}");
     }
 
     #[test]

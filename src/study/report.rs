@@ -105,6 +105,7 @@ pub fn write_report(
     stage: &mut StagedOutput,
     study: &Study,
     runs: &[ConditionRun],
+    given_runs: &[ConditionRun],
     settings: RunSettings,
     wall_s: f64,
     failures: &[String],
@@ -296,6 +297,9 @@ pub fn write_report(
         }
     }
 
+    why_the_reduction(w, study, runs, &conds, base);
+    temperature_model_effect(w, runs, given_runs, &conds, &cases, base);
+
     let _ = writeln!(w, "\n## Asperity friction and minimum film\n");
     let _ = writeln!(
         w,
@@ -474,4 +478,166 @@ fn repeats_sentence(runs: &[ConditionRun]) -> String {
     format!(
         "The engine is in-line, so every throw's force is one function of its own firing phase, and under the determinate split identical bearings see the same load diagram delayed: {list}. Those bearings take the simulated bearing's periodic cycle, shifted, instead of being run again (exact up to the periodicity tolerance; `numerics.reuse_shifted_bearings = false` runs them all)."
     )
+}
+
+/// The report's section explaining the hydraulic reductions: friction against the low-shear
+/// viscosity at each case's film temperature, as P ∝ ηⁿ. Every number is computed from the
+/// runs and the oils; the fixed text only says what the exponent means.
+fn why_the_reduction(
+    w: &mut String,
+    study: &Study,
+    runs: &[ConditionRun],
+    conds: &[&super::Condition],
+    base: &str,
+) {
+    let Some(base_case) = study.cases.iter().find(|c| c.name == base) else {
+        return;
+    };
+    let none = super::DesignOverrides::default();
+    let eta = |case: &super::OilCase, t_c: f64| study.oil(case, &none).viscosity_pas(t_c);
+    let _ = writeln!(
+        w,
+        "\n## Why the reductions are what they are\n\n\
+Hydraulic friction follows the oil's viscosity at the film temperature, P ∝ ηⁿ: n = 1 for a lightly loaded film (Petroff), n ≈ 0.5 for a heavily loaded one, whose thinner film partly offsets the lower viscosity. Below, η is the low-shear viscosity at each case's mean film temperature and n = ln(P/P₀)/ln(η/η₀) against `{base}`.\n\n\
+| condition | case | film °C | η mPa·s | η/η₀ | P/P₀ | n |\n|---|---|---|---|---|---|---|"
+    );
+    let mut ratios: Vec<(String, f64, f64)> = Vec::new();
+    for c in conds {
+        let Some(r0) = runs
+            .iter()
+            .find(|r| r.condition == c.name && r.case == base)
+        else {
+            continue;
+        };
+        let eta0 = eta(base_case, r0.film_temperature_c);
+        let _ = writeln!(
+            w,
+            "| {} | {base} | {:.1} | {:.2} | 1 | 1 | – |",
+            c.name,
+            r0.film_temperature_c,
+            eta0 * 1e3
+        );
+        for case in study.cases.iter().filter(|k| k.name != base) {
+            let Some(r) = runs
+                .iter()
+                .find(|r| r.condition == c.name && r.case == case.name)
+            else {
+                continue;
+            };
+            let e = eta(case, r.film_temperature_c);
+            let (re, rp) = (e / eta0, r.hydraulic_power_w() / r0.hydraulic_power_w());
+            let n = rp.ln() / re.ln();
+            let _ = writeln!(
+                w,
+                "| {} | {} | {:.1} | {:.2} | {re:.3} | {rp:.3} | {n:.2} |",
+                c.name,
+                case.name,
+                r.film_temperature_c,
+                e * 1e3
+            );
+            if case.viscosity_model == "t" {
+                ratios.push((case.name.clone(), re, n));
+            }
+        }
+    }
+    if let (Some(first), Some(last)) = (ratios.first(), ratios.last()) {
+        let (lo_n, hi_n) = ratios
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, r| {
+                (a.0.min(r.2), a.1.max(r.2))
+            });
+        let _ = writeln!(
+            w,
+            "\n- `{}`: the viscosity ratio η/η₀ goes from {:.3} at the first condition to {:.3} at the last, and n stays between {lo_n:.2} and {hi_n:.2}. {}",
+            first.0,
+            first.1,
+            last.1,
+            if last.1 > first.1 {
+                "The viscosity gap narrows as the films get hotter (the thinner oil's higher viscosity index), which works against a reduction that grows with speed; the paper's growth needs n to rise with speed (films that grow thicker relative to the load), which these loads do not give."
+            } else {
+                "The viscosity gap widens with speed, so the reduction can grow with speed."
+            }
+        );
+        if let Some(r) = study.reference.as_ref().filter(|r| r.case == first.0) {
+            let mid_n = 0.5 * (lo_n + hi_n);
+            let needed: Vec<String> = conds
+                .iter()
+                .filter_map(|c| r.hydraulic_reduction_pct.get(&c.name))
+                .map(|v| format!("{:.2}", (1.0 - v / 100.0).powf(1.0 / mid_n)))
+                .collect();
+            if !needed.is_empty() {
+                let _ = writeln!(
+                    w,
+                    "- With n ≈ {mid_n:.2}, the reference's reductions would need η/η₀ = {} at the film temperatures: a pair of oils closer in viscosity at their film temperatures than this study's database oils, which differ by {:.0}–{:.0} % there; or, with these oils, a smaller n (lower Sommerfeld numbers than these loads give). The paper does not publish its film temperatures or loads, so which of the two it is stays open.",
+                    needed.join(", "),
+                    100.0 * (1.0 - ratios.iter().map(|r| r.1).fold(0.0, f64::max)),
+                    100.0 * (1.0 - ratios.iter().map(|r| r.1).fold(1.0, f64::min)),
+                );
+            }
+        }
+    }
+}
+
+/// The report's section comparing the heat-balance film temperatures with the given rises:
+/// the hydraulic reduction of each case under both (empty without `given_runs`).
+fn temperature_model_effect(
+    w: &mut String,
+    runs: &[ConditionRun],
+    given_runs: &[ConditionRun],
+    conds: &[&super::Condition],
+    cases: &[&String],
+    base: &str,
+) {
+    if given_runs.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        w,
+        "\n## Heat balance against the given rises\n\nThe same runs with each condition's given temperature rise in place of the heat balance (`[thermal] compare_with_given`): the hydraulic reduction against `{base}` under both, percentage points apart.\n"
+    );
+    let head: String = cases
+        .iter()
+        .skip(1)
+        .map(|c| format!(" {c}: heat balance | {c}: given rise | Δ |"))
+        .collect();
+    let _ = writeln!(
+        w,
+        "| condition | given rise K |{head}\n|---|---|{}",
+        "---|---|---|".repeat(cases.len().saturating_sub(1))
+    );
+    let mut deltas: Vec<f64> = Vec::new();
+    for c in conds {
+        let mut l = format!("| {} | {:.1} |", c.name, c.temperature_rise_c);
+        for case in cases.iter().skip(1) {
+            let hb = reduction(runs, &c.name, case, base);
+            let gv = reduction(given_runs, &c.name, case, base);
+            if (hb - gv).is_finite() {
+                deltas.push(hb - gv);
+            }
+            let _ = write!(l, " {} | {} | {:+.1} |", pct(hb), pct(gv), hb - gv);
+        }
+        let _ = writeln!(w, "{l}");
+    }
+    let mut l = "| weighted | – |".to_string();
+    for case in cases.iter().skip(1) {
+        let red = |rs: &[ConditionRun]| {
+            let e0 = endurance_of(rs, base);
+            100.0 * (1.0 - endurance_of(rs, case).hydraulic_power_w / e0.hydraulic_power_w)
+        };
+        let (hb, gv) = (red(runs), red(given_runs));
+        let _ = write!(l, " {} | {} | {:+.1} |", pct(hb), pct(gv), hb - gv);
+    }
+    let _ = writeln!(w, "{l}");
+    if let Some(m) = deltas.iter().map(|d| d.abs()).reduce(f64::max) {
+        let mean = deltas.iter().sum::<f64>() / deltas.len() as f64;
+        let _ = writeln!(
+            w,
+            "\nThe temperature model moves the reductions by at most {m:.1} percentage points (mean {mean:+.1}); on average {}",
+            if mean < 0.0 {
+                "the heat balance heats the oil with the higher friction more than the given rise does, which narrows the viscosity gap and so the reduction."
+            } else {
+                "the heat balance leaves the thinner oil relatively hotter than the given rise does, which widens the gap."
+            }
+        );
+    }
 }

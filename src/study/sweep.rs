@@ -468,9 +468,19 @@ pub fn plan(study: &Study, seed: Option<u64>) -> Result<SweepPlan, StudyError> {
     let space = spec.space(opt);
     let swept = spec.swept_indices(study, opt)?;
     let map = spec.map_indices(study, opt, &swept)?;
+    // A grade index spans [−½, n − ½] in a Latin hypercube, so that rounding gives every
+    // choice the same share (full factorials take each choice below).
     let bounds: Vec<Bounds> = swept
         .iter()
-        .map(|&i| Bounds::new(space.variables[i].lower, space.variables[i].upper))
+        .map(|&i| {
+            let v = &space.variables[i];
+            let pad = if spec.method != "full_factorial" && v.choices.is_some() {
+                0.5
+            } else {
+                0.0
+            };
+            Bounds::new(v.lower - pad, v.upper + pad)
+        })
         .collect();
     let doe_err = |e: OptimizeError| invalid(study, "sweep", &spec.method, &e.to_string());
     let points = if spec.method == "full_factorial" {
@@ -507,7 +517,8 @@ pub fn plan(study: &Study, seed: Option<u64>) -> Result<SweepPlan, StudyError> {
             }
             // A grade is an index: snapped to the nearest choice.
             if let Some(g) = grade {
-                x[g] = x[g].round();
+                let last = space.variables[g].upper;
+                x[g] = x[g].round().clamp(0.0, last);
             }
             x
         })

@@ -63,6 +63,11 @@ pub struct ThermalSpec {
     /// Cycles per balance iteration.
     #[serde(default = "default_cycles")]
     pub max_cycles: usize,
+    /// With `heat_balance`, a study run (all conditions) also runs every condition and case at
+    /// its given rise and reports how much the temperature model changes the comparison of
+    /// the cases (about a third more film work).
+    #[serde(default)]
+    pub compare_with_given: bool,
 }
 
 fn default_share() -> f64 {
@@ -102,6 +107,7 @@ impl Default for ThermalSpec {
             grid: default_grid(),
             step_deg: default_step(),
             max_cycles: default_cycles(),
+            compare_with_given: false,
         }
     }
 }
