@@ -193,6 +193,76 @@ fn bad_study_is_exit_2_naming_file_and_field_and_keeps_old_results() {
 }
 
 #[test]
+fn the_report_explains_the_reductions_and_compares_heat_balance_with_given_rises() {
+    // Two oils, two conditions, the heat balance with `compare_with_given`: report.md must
+    // carry the friction-vs-viscosity table (n recomputed here from conditions.csv and the
+    // oils' Vogel laws) and the heat-balance-vs-given table (its heat-balance column is
+    // conditions.csv's reduction).
+    let dir = tmp("explain");
+    let study = small_study(&dir);
+    let text = std::fs::read_to_string(&study).unwrap().replace(
+        "[numerics]",
+        "[[case]]\nname = \"0w20_t\"\noil = \"SAE 0W20\"\nviscosity_model = \"t\"\n\n[thermal]\nmodel = \"heat_balance\"\ntolerance_k = 1.0\ngrid = \"8x64\"\nstep_deg = 8.0\nmax_cycles = 3\ncompare_with_given = true\n\n[numerics]",
+    );
+    std::fs::write(&study, text).unwrap();
+    let out = dir.join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_lubeopt"))
+        .args(["run", study.to_str().unwrap(), "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let row = |cond: &str, case: &str| -> Vec<String> {
+        report
+            .lines()
+            .find(|l| l.starts_with(&format!("| {cond} | {case} |")))
+            .unwrap_or_else(|| panic!("no row {cond}/{case} in\n{report}"))
+            .split('|')
+            .map(|c| c.trim().to_string())
+            .collect()
+    };
+    let db = lubeopt::oil::database();
+    let cond = read_csv(&out.join("conditions.csv"));
+    for name in ["1400rpm", "1900rpm"] {
+        let speed = if name == "1400rpm" { 1400.0 } else { 1900.0 };
+        let pick = |case: &str| {
+            cond.iter()
+                .find(|r| num(r, "speed_rpm") == speed && r["case"] == case)
+                .unwrap()
+        };
+        let (b, t) = (pick("15w40_t"), pick("0w20_t"));
+        let eta = |oil: &str, r: &HashMap<String, String>| {
+            db.get(oil)
+                .unwrap()
+                .viscosity_pas(num(r, "film_temperature_c"))
+        };
+        let n = (num(t, "hydraulic_power_w") / num(b, "hydraulic_power_w")).ln()
+            / (eta("SAE 0W20", t) / eta("SAE 15W40", b)).ln();
+        let cells = row(name, "0w20_t");
+        let n_report: f64 = cells[7].parse().unwrap();
+        assert!((n_report - n).abs() <= 0.006, "{name}: n {n_report} vs {n}");
+        assert!(n > 0.3 && n < 1.1, "{name}: friction ∝ η^{n}");
+        // | condition | given rise K | heat balance | given rise | Δ |
+        let line = report
+            .lines()
+            .skip_while(|l| !l.starts_with("## Heat balance against the given rises"))
+            .find(|l| l.starts_with(&format!("| {name} |")))
+            .unwrap_or_else(|| panic!("no comparison row for {name}"));
+        let c: Vec<f64> = line
+            .split('|')
+            .skip(3)
+            .filter_map(|x| x.trim().parse().ok())
+            .collect();
+        assert!(
+            (c[0] - num(t, "hydraulic_reduction_pct")).abs() <= 0.06,
+            "{line}"
+        );
+        assert!((c[2] - (c[0] - c[1])).abs() <= 0.11, "{line}");
+    }
+}
+
+#[test]
 fn heat_balance_closes_the_energy_balance_of_every_bearing() {
     // [thermal] model = "heat_balance" on the run's own grid and step: the bearings.csv figures
     // are then those of the balance's last evaluation, and each bearing must satisfy
