@@ -24,17 +24,20 @@ fn cycle(c: &mut Criterion) {
     .unwrap();
     let mut g = c.benchmark_group("cycle");
     g.sample_size(10);
-    for (name, grid, step) in [
-        (
-            "12x120_step4deg",
-            Grid {
-                n_axial: 12,
-                n_circ: 120,
-            },
-            4.0,
-        ),
-        ("24x240_step4deg", Grid::default(), 4.0),
+    let g12 = Grid {
+        n_axial: 12,
+        n_circ: 120,
+    };
+    // `_full_grid`: the same cycle with the mirror symmetry off (the solver before it).
+    for (name, grid, step, mirror) in [
+        ("12x120_step4deg", g12, 4.0, true),
+        ("12x120_step4deg_full_grid", g12, 4.0, false),
+        ("24x240_step4deg", Grid::default(), 4.0, true),
     ] {
+        let film_settings = FilmSettings {
+            mirror_symmetry: mirror,
+            ..FilmSettings::default()
+        };
         let settings = CycleSettings {
             step_deg: step,
             max_cycles: 1,
@@ -42,8 +45,7 @@ fn cycle(c: &mut Criterion) {
         };
         g.bench_function(name, |b| {
             b.iter(|| {
-                let mut s =
-                    FilmSolver::with_problem(bearing(grid), FilmSettings::default()).unwrap();
+                let mut s = FilmSolver::with_problem(bearing(grid), film_settings).unwrap();
                 black_box(run_cycles(&mut s, &diagram, settings, |_| {}).unwrap())
             })
         });

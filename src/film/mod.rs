@@ -85,6 +85,15 @@
 //! residual is then no longer piecewise linear, the elastic iteration backtracks on ‖R‖₂.
 //! Force and moment sensitivities add the asperity chain term dp_a/dh·C·dp/du·du/ds.
 //! - Time steps of constant length (BDF2 restarts with backward Euler when Δt changes).
+//!
+//! # Mirror symmetry
+//!
+//! An aligned journal on a grid with an even number of axial cells and a mirror-symmetric
+//! feed has a mirror-symmetric film, so [`FilmSolver`] solves only the half z < 0 with a
+//! closed (zero-flux) face at the mid-plane and reports the full film's quantities
+//! ([`FilmSettings::mirror_symmetry`], on by default; the argument and the rules for leaving
+//! the half grid are in the [`FilmSolver`] docs). Half the unknowns: each numeric LU costs
+//! about 2.4× less (BENCHMARKS.md, session 12).
 
 mod chart;
 mod coefficients;

@@ -4,6 +4,7 @@ use super::{FilmError, Grid};
 use faer::sparse::linalg::lu::{factorize_symbolic_lu, LuSymbolicParams, SymbolicLu};
 use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::SymbolicSparseColMat;
+use std::sync::{Arc, OnceLock};
 
 /// Slot of a Jacobian entry within a column: the diagonal and the four neighbours.
 pub(crate) const SELF: usize = 0;
@@ -33,6 +34,9 @@ pub struct FilmPattern {
     pub(crate) slots: Vec<[usize; 5]>,
     /// Neighbour cell indices [self, jm, jp, km, kp] (NONE at axial edges).
     pub(crate) neighbours: Vec<[usize; 5]>,
+    /// The pattern of the axial half grid (n_axial/2 × n_circ) used by mirror-symmetric
+    /// solves, built on first use and shared by every solver that shares this pattern.
+    half: OnceLock<Arc<FilmPattern>>,
 }
 
 impl FilmPattern {
@@ -86,7 +90,24 @@ impl FilmPattern {
             lu_symbolic,
             slots,
             neighbours,
+            half: OnceLock::new(),
         })
+    }
+
+    /// The pattern of the mirror half grid (`n_axial/2` cells across, the same around): the
+    /// 5-point pattern of a grid whose last axial row has no neighbour beyond it, which is
+    /// what a symmetry face (zero flux) needs. Built once per shared full pattern.
+    pub(crate) fn mirror_half(&self) -> Result<Arc<FilmPattern>, FilmError> {
+        if let Some(h) = self.half.get() {
+            return Ok(h.clone());
+        }
+        let built = Arc::new(FilmPattern::new(Grid {
+            n_axial: self.grid.n_axial / 2,
+            n_circ: self.grid.n_circ,
+        })?);
+        // Another thread may have won the race: use whichever was stored.
+        let _ = self.half.set(built.clone());
+        Ok(self.half.get().cloned().unwrap_or(built))
     }
 
     /// The grid this pattern belongs to.

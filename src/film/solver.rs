@@ -29,10 +29,16 @@ pub struct FilmSettings {
     /// good for Newton iterations on the journal position) or exact.
     pub sensitivities: SensitivityMode,
     /// Include the tilt columns of the sensitivities (else they are zero; only valid with the
-    /// tilts held fixed).
+    /// tilts held fixed). With sensitivities on, this moves a mirror-half workspace to the
+    /// full grid at the next solve (see [`FilmSolver`], "Mirror symmetry").
     pub tilt_sensitivities: bool,
     /// Keep the pressure, fill and film fields in the solution.
     pub keep_fields: bool,
+    /// Solve aligned journals on the axial half grid (see [`FilmSolver`], "Mirror symmetry"):
+    /// the same answers, half the unknowns. Used only when the problem qualifies; the solver
+    /// returns to the full grid by itself, for good, at the first tilted state or request for
+    /// tilt sensitivities.
+    pub mirror_symmetry: bool,
 }
 
 impl Default for FilmSettings {
@@ -43,6 +49,7 @@ impl Default for FilmSettings {
             sensitivities: SensitivityMode::Exact,
             tilt_sensitivities: true,
             keep_fields: true,
+            mirror_symmetry: true,
         }
     }
 }
@@ -117,9 +124,41 @@ const KAPPA: f64 = 1.0;
 
 /// Per-bearing film workspace: problem data, the shared pattern, numeric factors, buffers and
 /// the last solution for warm starts.
+///
+/// # Mirror symmetry
+///
+/// For an aligned journal (γ = 0) the gap h(θ, z) = c − e·(cos θ, sin θ) + δ does not depend
+/// on z, the edges z = ±L/2 are both ambient, and when the feed cells are mirror-symmetric
+/// (k ↔ n_axial−1−k) so is the whole discrete problem: the residual commutes with the mirror,
+/// so (the solution being unique for this M-matrix complementarity problem) it is symmetric,
+/// and so is every Newton iterate from a symmetric start (the Jacobian commutes with the
+/// mirror too). With n_axial even the mid-plane is a face between cell rows n_axial/2 − 1
+/// and n_axial/2, and its flux t·(p_a − p_b) vanishes. The solver then works on the lower
+/// half (z < 0, cells k < n_axial/2) with that face closed (zero transmissibility, like a
+/// wall) and ambient pressure at z = −L/2: the same discrete equations restricted to symmetric
+/// fields. An elastic shell keeps this, since the layer compliance δ = C·p is local.
+/// Outputs are those of the full film: cell-area integrals (forces, torques, volumes) and
+/// flows count every cell twice, moments and the force/tilt and moment/position sensitivities
+/// are zero by symmetry (z is odd, every field even), fields are mirrored back to
+/// n_axial × n_circ, and h_min_z is the z < 0 one of a mirror pair (the full grid picks the
+/// same on exact ties, its first cell in j·n_axial + k order).
+///
+/// It is chosen at construction when [`FilmSettings::mirror_symmetry`] is set, n_axial is
+/// even with n_axial/2 ≥ 2 and the feed map is symmetric. The moment/tilt sensitivities need
+/// the odd solution, which the half grid does not carry: a request for tilt sensitivities,
+/// a tilted state, an asymmetric warm start or deformation, or switching the setting off,
+/// moves the workspace to the full grid for good, its warm start, transient history and
+/// tangent mirrored across, so the answers stay those of the full grid.
 pub struct FilmSolver {
     problem: FilmProblem,
+    /// The pattern solved on: the problem's grid, or its axial half (`mirror_face`).
     pattern: Arc<FilmPattern>,
+    /// The caller's full-grid pattern (kept to leave the half grid).
+    full_pattern: Arc<FilmPattern>,
+    /// Axial cells of the grid solved on (n_axial, or n_axial/2 on the mirror half).
+    nz: usize,
+    /// The last axial face (k = nz) is the mid-plane symmetry face, not an ambient edge.
+    mirror_face: bool,
     settings: FilmSettings,
     surface: SurfaceModel,
     coefficients: CoefficientTable,
@@ -249,6 +288,152 @@ impl FilmSolver {
                 allowed: "the grid of the shared pattern".into(),
             });
         }
+        let mirror = settings.mirror_symmetry && mirror_qualifies(&problem);
+        Self::build(problem, pattern, settings, mirror)
+    }
+
+    /// True while this workspace solves on the axial half grid (mirror symmetry).
+    pub fn is_mirrored(&self) -> bool {
+        self.mirror_face
+    }
+
+    /// How many cells of the full grid each cell solved on stands for (2 on the mirror half).
+    fn multiplicity(&self) -> usize {
+        if self.mirror_face {
+            2
+        } else {
+            1
+        }
+    }
+
+    /// Area of one cell, m², times its multiplicity: the weight of cell integrals.
+    fn cell_area_m2(&self) -> f64 {
+        let g = self.problem.geometry;
+        g.radius_m * self.d_theta * g.length_m / self.problem.grid.n_axial as f64
+            * self.multiplicity() as f64
+    }
+
+    /// Index, on the grid solved on, of full-grid axial row `k`.
+    fn work_axial(&self, k: usize) -> usize {
+        if self.mirror_face {
+            k.min(self.problem.grid.n_axial - 1 - k)
+        } else {
+            k
+        }
+    }
+
+    /// A per-cell field in the full n_axial × n_circ layout: a full-grid field as it is, a
+    /// half-grid one (length cells/2) mirrored about the mid-plane.
+    fn to_full_layout(&self, x: &[f64]) -> Vec<f64> {
+        let (nzf, nc) = (self.problem.grid.n_axial, self.problem.grid.n_circ);
+        if x.len() != (nzf / 2) * nc {
+            return x.to_vec();
+        }
+        let nzh = nzf / 2;
+        let mut out = vec![0.0; nzf * nc];
+        for j in 0..nc {
+            for k in 0..nzf {
+                out[j * nzf + k] = x[j * nzh + k.min(nzf - 1 - k)];
+            }
+        }
+        out
+    }
+
+    /// The lower half of a full-grid field when it is exactly mirror-symmetric, else `None`.
+    fn to_half_layout(&self, x: &[f64]) -> Option<Vec<f64>> {
+        let (nzf, nc) = (self.problem.grid.n_axial, self.problem.grid.n_circ);
+        let nzh = nzf / 2;
+        let mut out = Vec::with_capacity(nzh * nc);
+        for j in 0..nc {
+            for k in 0..nzh {
+                let (a, b) = (x[j * nzf + k], x[j * nzf + nzf - 1 - k]);
+                if a != b && !(a.is_nan() && b.is_nan()) {
+                    return None;
+                }
+                out.push(a);
+            }
+        }
+        Some(out)
+    }
+
+    /// Moves a mirror-half workspace to the full grid, for good: the warm start, the last
+    /// solve's mass, the transient's old levels, the deformation and the predictor's tangent
+    /// are mirrored across (all are even fields), so the next solve is what a full-grid
+    /// workspace with the same history would do. The numeric LU is not carried (the next solve
+    /// factorizes afresh). No-op on the full grid.
+    fn leave_mirror(&mut self) {
+        if !self.mirror_face {
+            return;
+        }
+        let Ok(mut full) = Self::build(
+            self.problem.clone(),
+            self.full_pattern.clone(),
+            self.settings,
+            false,
+        ) else {
+            // Unreachable: building on the full pattern allocates only.
+            return;
+        };
+        let n = self.u.len();
+        let nf = full.u.len();
+        full.u = self.to_full_layout(&self.u);
+        full.has_warm_start = self.has_warm_start;
+        full.last_mass = self.to_full_layout(&self.last_mass);
+        full.last_volume_m3 = self.last_volume_m3;
+        full.transient = self.transient.as_ref().map(|t| self.transient_to_full(t));
+        full.deformation = self.deformation.as_ref().map(|d| self.to_full_layout(d));
+        for col in 0..self.tangent_cols {
+            let t = self.to_full_layout(&self.tangent[col * n..(col + 1) * n]);
+            full.tangent[col * nf..(col + 1) * nf].copy_from_slice(&t);
+        }
+        full.tangent_cols = self.tangent_cols;
+        full.tangent_state = self.tangent_state;
+        full.coarse = self.coarse.take();
+        *self = full;
+    }
+
+    /// A transient's old levels in the full layout (mirrored when they are on the half grid).
+    fn transient_to_full(&self, t: &Transient) -> Transient {
+        Transient {
+            bdf2: t.bdf2,
+            dt_s: t.dt_s,
+            mass_prev: self.to_full_layout(&t.mass_prev),
+            mass_prev2: t
+                .mass_prev2
+                .as_ref()
+                .map(|(m, v)| (self.to_full_layout(m), *v)),
+            volume_prev_m3: t.volume_prev_m3,
+            u_accepted: self.to_full_layout(&t.u_accepted),
+        }
+    }
+
+    /// Leaves the half grid when the state or the settings break the mirror symmetry: a
+    /// tilt, tilt sensitivities asked for (the moment/tilt terms need the odd solution), or
+    /// the setting switched off.
+    fn leave_mirror_if_needed(&mut self, st: &JournalState) {
+        let s = &self.settings;
+        if self.mirror_face
+            && (st.tilt_x != 0.0
+                || st.tilt_y != 0.0
+                || !s.mirror_symmetry
+                || (s.tilt_sensitivities && s.sensitivities != SensitivityMode::Off))
+        {
+            self.leave_mirror();
+        }
+    }
+
+    /// Builds the workspace on the full grid, or on its mirror half when `mirror`.
+    fn build(
+        problem: FilmProblem,
+        full_pattern: Arc<FilmPattern>,
+        settings: FilmSettings,
+        mirror: bool,
+    ) -> Result<Self, FilmError> {
+        let pattern = if mirror {
+            full_pattern.mirror_half()?
+        } else {
+            full_pattern.clone()
+        };
         let surface =
             SurfaceModel::new(&problem.roughness).map_err(|e| FilmError::InvalidInput {
                 field: "roughness",
@@ -256,16 +441,21 @@ impl FilmSolver {
                 allowed: e.to_string(),
             })?;
         let g = problem.geometry;
-        let (nz, nc) = (problem.grid.n_axial, problem.grid.n_circ);
+        let (nz_full, nc) = (problem.grid.n_axial, problem.grid.n_circ);
+        let nz = pattern.grid().n_axial;
         let n = nz * nc;
         let omega_ref = problem.speed_rad_s.max(1.0);
         let p_ref =
             6.0 * problem.viscosity.eta0_pas * omega_ref * (g.radius_m / g.clearance_m).powi(2);
         let q_ref = 0.5 * omega_ref * g.radius_m * g.radius_m * g.clearance_m;
         let d_theta = 2.0 * PI / nc as f64;
-        let dz = g.length_m / nz as f64;
+        let dz = g.length_m / nz_full as f64;
         let d_zeta = dz / g.radius_m;
-        let cells = problem.supply_cells();
+        // On the mirror half: the lower half of every column of the full feed map.
+        let cells: Vec<Option<f64>> = {
+            let full = problem.supply_cells();
+            (0..n).map(|c| full[(c / nz) * nz_full + c % nz]).collect()
+        };
         let supply: Vec<f64> = cells
             .iter()
             .map(|s| match s {
@@ -372,6 +562,9 @@ impl FilmSolver {
             factorizations: 0,
             krylov_iterations: 0,
             pattern,
+            full_pattern,
+            nz,
+            mirror_face: mirror,
         })
     }
 
@@ -394,6 +587,9 @@ impl FilmSolver {
     /// Replaces the settings (keeps the warm start).
     pub fn set_settings(&mut self, settings: FilmSettings) {
         self.settings = settings;
+        if !settings.mirror_symmetry {
+            self.leave_mirror();
+        }
     }
 
     /// Sets an extra gap field δ (m, per cell `j·n_axial + k`, film-solve frame), e.g. elastic
@@ -408,7 +604,17 @@ impl FilmSolver {
                 });
             }
         }
-        self.deformation = delta_m;
+        self.deformation = match delta_m {
+            Some(d) if self.mirror_face => match self.to_half_layout(&d) {
+                Some(h) => Some(h),
+                None => {
+                    // An asymmetric gap field breaks the mirror symmetry.
+                    self.leave_mirror();
+                    Some(d)
+                }
+            },
+            other => other,
+        };
         Ok(())
     }
 
@@ -422,18 +628,36 @@ impl FilmSolver {
         }
     }
 
-    /// Reduced-pressure universal variable of the last solve (for tests and prolongation).
-    pub fn state_vector(&self) -> &[f64] {
-        &self.u
+    /// Reduced-pressure universal variable of the last solve (for tests and prolongation),
+    /// in the full n_axial × n_circ layout (mirrored when solving on the half grid).
+    pub fn state_vector(&self) -> std::borrow::Cow<'_, [f64]> {
+        if self.mirror_face {
+            std::borrow::Cow::Owned(self.to_full_layout(&self.u))
+        } else {
+            std::borrow::Cow::Borrowed(&self.u)
+        }
     }
 
-    /// Sets the universal variable used as warm start (length = cells).
+    /// Sets the universal variable used as warm start (length = cells of the full grid); an
+    /// asymmetric one moves a mirror-half workspace to the full grid.
     pub fn set_state_vector(&mut self, u: &[f64]) {
-        if u.len() == self.u.len() {
-            self.u.copy_from_slice(u);
-            self.has_warm_start = true;
-            self.tangent_state = None;
+        if u.len() != self.problem.grid.cells() {
+            return;
         }
+        let half = if self.mirror_face {
+            self.to_half_layout(u)
+        } else {
+            None
+        };
+        match half {
+            Some(h) => self.u.copy_from_slice(&h),
+            None => {
+                self.leave_mirror();
+                self.u.copy_from_slice(u);
+            }
+        }
+        self.has_warm_start = true;
+        self.tangent_state = None;
     }
 
     /// Starts solving this film as a sequence of implicit time steps of length `dt_s` from the
@@ -505,9 +729,22 @@ impl FilmSolver {
 
     /// Restores a [`FilmSolver::transient_checkpoint`]: old levels, step length and the
     /// accepted film as the warm start.
+    ///
+    /// A checkpoint taken on the mirror half grid is mirrored when this workspace has left
+    /// it since; one from the full grid moves a mirror-half workspace to the full grid.
     pub fn restore_transient(&mut self, checkpoint: &TransientCheckpoint) {
-        self.u.copy_from_slice(&checkpoint.0.u_accepted);
-        self.transient = Some(checkpoint.0.clone());
+        let cp = if checkpoint.0.u_accepted.len() == self.u.len() {
+            checkpoint.0.clone()
+        } else {
+            self.leave_mirror();
+            self.transient_to_full(&checkpoint.0)
+        };
+        if cp.u_accepted.len() != self.u.len() {
+            // A checkpoint of another grid: nothing to restore.
+            return;
+        }
+        self.u.copy_from_slice(&cp.u_accepted);
+        self.transient = Some(cp);
         self.tangent_state = None;
     }
 
@@ -624,7 +861,7 @@ impl FilmSolver {
         let _t = Trace::new("geometry", self.u.len());
         let g = self.problem.geometry;
         let c = g.clearance_m;
-        let (nz, nc) = (self.problem.grid.n_axial, self.problem.grid.n_circ);
+        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
         let sigma = self.surface.sigma_m();
         let omega = self.problem.speed_rad_s;
         let s_speed = omega / self.omega_ref;
@@ -678,6 +915,14 @@ impl FilmSolver {
             }
             for kf in 0..=nz {
                 let idx = j * (nz + 1) + kf;
+                if kf == nz && self.mirror_face {
+                    // The mid-plane symmetry face: no flux, like a closed wall (the struct's
+                    // docs). Every face term of the residual, Jacobian and sensitivities
+                    // carries t_z or dt_z, so this is the whole boundary condition.
+                    self.t_z[idx] = 0.0;
+                    self.dt_z[idx] = 0.0;
+                    continue;
+                }
                 let z = self.z_f[kf];
                 let (dface, edge) = if kf == 0 {
                     (delta.map_or(0.0, |d| d[j * nz]), 2.0)
@@ -704,7 +949,7 @@ impl FilmSolver {
     /// Flux residual for the universal variable `self.u`; returns (max |R|, residual scale).
     fn residual(&mut self) -> (f64, f64) {
         let _t = Trace::new("residual", self.u.len());
-        let (nz, nc) = (self.problem.grid.n_axial, self.problem.grid.n_circ);
+        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
         let u = &self.u;
         let res = &mut self.res;
         res.iter_mut().for_each(|r| *r = 0.0);
@@ -759,7 +1004,7 @@ impl FilmSolver {
 
     /// Generalised Jacobian for the current branch of every cell.
     fn fill_jacobian(&mut self) {
-        let (nz, nc) = (self.problem.grid.n_axial, self.problem.grid.n_circ);
+        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
         let storage = self
             .transient
             .as_ref()
@@ -817,7 +1062,7 @@ impl FilmSolver {
     /// axial edges), plus the storage term ∂(β a₀ θ h_T)/∂h_c · C · dp/du on the diagonal.
     /// Every touched row is k or one of its neighbours: the pattern does not change.
     fn add_elastic_jacobian(&mut self, cm: f64, storage: f64) {
-        let nz = self.problem.grid.n_axial;
+        let nz = self.nz;
         let pp = |x: f64| x.max(0.0);
         let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
         let n = self.u.len();
@@ -891,7 +1136,8 @@ impl FilmSolver {
         self.lu_ready = true;
         self.lu_values.copy_from_slice(&self.values);
         self.krylov_estimate = 1.0;
-        self.flip_limit = MAX_FLIPS_FOR_REUSE.max(self.u.len() / 40);
+        // Counted on the full grid, so the mirror half takes the same decisions.
+        self.flip_limit = MAX_FLIPS_FOR_REUSE.max(self.problem.grid.cells() / 40);
         for (b, &u) in self.lu_branch.iter_mut().zip(&self.u) {
             *b = u >= 0.0;
         }
@@ -915,7 +1161,8 @@ impl FilmSolver {
             .iter()
             .zip(&self.u)
             .filter(|(b, u)| **b != (**u >= 0.0))
-            .count();
+            .count()
+            * self.multiplicity();
         let flip_limit = if self.in_step {
             STEP_MAX_FLIPS
         } else {
@@ -992,6 +1239,7 @@ impl FilmSolver {
 
     /// Newton iteration in the current frame.
     fn solve_in_frame(&mut self, st: &JournalState) -> Result<FilmSolution, FilmError> {
+        self.leave_mirror_if_needed(st);
         self.update_geometry(st)?;
         let n = self.u.len();
         if !self.has_warm_start && !self.cold_start_from_coarse(st) {
@@ -1155,15 +1403,15 @@ impl FilmSolver {
         let Some(coarse) = self.coarse.as_deref() else {
             return;
         };
-        let g = self.problem.grid;
-        let (nz, nc) = (g.n_axial, g.n_circ);
-        let (nzc, ncc) = (nz / 2, nc / 2);
+        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
+        let (nzc, ncc) = (coarse.nz, nc / 2);
         let uc = &coarse.u;
         for j in 0..nc {
             let jc = j / 2;
             let jn = (jc + 1) % ncc;
             for k in 0..nz {
-                let kc = k / 2;
+                // Full-grid rows k (this grid's lower half when mirrored) and k/2 (coarse).
+                let kc = coarse.work_axial(k / 2);
                 let a = uc[jc * nzc + kc];
                 self.u[j * nz + k] = if j % 2 == 0 {
                     a
@@ -1179,7 +1427,7 @@ impl FilmSolver {
     /// volume outside the feed and, in a transient, its rate of change.
     fn record_mass(&mut self, sol: &mut FilmSolution) {
         let g = self.problem.geometry;
-        let da = g.radius_m * self.d_theta * g.length_m / self.problem.grid.n_axial as f64;
+        let da = self.cell_area_m2();
         let mut vol = 0.0;
         for c in 0..self.u.len() {
             let theta = if self.u[c] < 0.0 {
@@ -1223,7 +1471,7 @@ impl FilmSolver {
         let _t = Trace::new("outputs", self.u.len());
         let prob = &self.problem;
         let g = prob.geometry;
-        let (nz, nc) = (prob.grid.n_axial, prob.grid.n_circ);
+        let (nz, nc) = (self.nz, prob.grid.n_circ);
         let n = nz * nc;
         let alpha = prob.viscosity.alpha_per_pa;
         let qmax = self.u.iter().cloned().fold(0.0f64, f64::max) * self.p_ref;
@@ -1233,7 +1481,7 @@ impl FilmSolver {
                 alpha_q: alpha * qmax,
             });
         }
-        let da = g.radius_m * self.d_theta * g.length_m / nz as f64;
+        let da = self.cell_area_m2();
         let omega = prob.speed_rad_s;
         let u_surf = omega * g.radius_m;
         let sigma = self.surface.sigma_m();
@@ -1305,6 +1553,10 @@ impl FilmSolver {
             sol.hydro_force_n[0] + sol.asperity_force_n[0],
             sol.hydro_force_n[1] + sol.asperity_force_n[1],
         ];
+        if self.mirror_face {
+            // z is odd and the pressures even about the mid-plane: the moments vanish.
+            sol.moment_nm = [0.0, 0.0];
+        }
         sol.hydraulic_torque_nm = f_film * g.radius_m;
         sol.hydraulic_torque_full_film_nm = f_full * g.radius_m;
         sol.asperity_torque_nm = f_asp * g.radius_m;
@@ -1356,13 +1608,16 @@ impl FilmSolver {
                 }
             }
         }
-        sol.edge_flow_m3_s = edge * self.q_ref;
-        sol.supply_flow_m3_s = supply_net * self.q_ref;
-        sol.feed_inflow_m3_s = feed_in * self.q_ref;
+        // On the mirror half every flow has its mirror image (the closed mid-plane face
+        // carries none): count it twice.
+        let q_scale = self.q_ref * self.multiplicity() as f64;
+        sol.edge_flow_m3_s = edge * q_scale;
+        sol.supply_flow_m3_s = supply_net * q_scale;
+        sol.feed_inflow_m3_s = feed_in * q_scale;
         if self.settings.keep_fields {
-            sol.pressure_pa = p;
-            sol.fill = fill;
-            sol.film_m = self.h_cell.clone();
+            sol.pressure_pa = self.to_full_layout(&p);
+            sol.fill = self.to_full_layout(&fill);
+            sol.film_m = self.to_full_layout(&self.h_cell);
         }
         Ok(sol)
     }
@@ -1371,8 +1626,7 @@ impl FilmSolver {
     /// du/ds = −J⁻¹ ∂R/∂s (∂R/∂s assembled analytically at fixed u), then the chain rule.
     fn sensitivities(&mut self, _st: &JournalState) -> Result<Sensitivities, FilmError> {
         let _t = Trace::new("sensitivities", self.u.len());
-        let g = self.problem.geometry;
-        let (nz, nc) = (self.problem.grid.n_axial, self.problem.grid.n_circ);
+        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
         let n = nz * nc;
         let ncols = if self.settings.tilt_sensitivities {
             4
@@ -1390,7 +1644,7 @@ impl FilmSolver {
         self.tangent[..ncols * n].copy_from_slice(&self.rhs[..ncols * n]);
         self.tangent_cols = ncols;
         self.tangent_state = Some(*_st);
-        let da = g.radius_m * self.d_theta * g.length_m / nz as f64;
+        let da = self.cell_area_m2();
         let mut jac = [[0.0; 4]; 4];
         for j in 0..nc {
             let (cc, sc) = (self.cos_c[j], self.sin_c[j]);
@@ -1412,13 +1666,19 @@ impl FilmSolver {
                 }
             }
         }
+        if self.mirror_face {
+            // Even responses to the position columns: no moment (ncols is 2 here, the solver
+            // leaves the half grid before tilt columns are asked for).
+            jac[2] = [0.0; 4];
+            jac[3] = [0.0; 4];
+        }
         Ok(Sensitivities { jacobian: jac })
     }
 
     /// Writes −∂R/∂s (the flux residual's derivative at fixed u) for the first `ncols` journal
     /// state components s = (ex, ey, γx, γy) into right-hand-side columns `first..first+ncols`.
     fn state_derivative_rhs(&mut self, first: usize, ncols: usize) {
-        let (nz, nc) = (self.problem.grid.n_axial, self.problem.grid.n_circ);
+        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
         let n = nz * nc;
         let pp = |x: f64| x.max(0.0);
         let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
@@ -1496,6 +1756,20 @@ impl FilmSolver {
     pub fn reference_pressure_pa(&self) -> f64 {
         self.p_ref
     }
+}
+
+/// Whether the problem is mirror-symmetric about the mid-plane for an aligned journal: an even
+/// number of axial cells (so the mid-plane is a face), at least two per half, and a feed map
+/// that is the same in rows k and n_axial − 1 − k (same cells, same pressures). The gap, the
+/// viscosity law, the roughness and a (local) elastic layer do not depend on z.
+fn mirror_qualifies(problem: &FilmProblem) -> bool {
+    let nz = problem.grid.n_axial;
+    if !nz.is_multiple_of(2) || nz / 2 < 2 {
+        return false;
+    }
+    let map = problem.supply_cells();
+    map.chunks(nz)
+        .all(|col| (0..nz / 2).all(|k| col[k] == col[nz - 1 - k]))
 }
 
 /// Whether `LUBEOPT_TRACE` asks for traces (read once).

@@ -77,6 +77,9 @@ impl FilmSolver {
                 allowed: "a transient started with begin_transient on a fixed feed".into(),
             });
         }
+        if guess.tilt_x != 0.0 || guess.tilt_y != 0.0 {
+            self.leave_mirror();
+        }
         self.in_step = true;
         let result = self.bordered_iterations(load_n, guess, inertia, force_scale, settings);
         self.in_step = false;
@@ -233,9 +236,8 @@ impl FilmSolver {
 
     /// Film plus asperity force on the journal at the current u and geometry, N.
     fn total_force(&self, _s: &JournalState) -> [f64; 2] {
-        let g = self.problem.geometry;
-        let (nz, nc) = (self.problem.grid.n_axial, self.problem.grid.n_circ);
-        let da = g.radius_m * self.d_theta * g.length_m / nz as f64;
+        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
+        let da = self.cell_area_m2();
         let sigma = self.surface.sigma_m();
         let mut f = [0.0; 2];
         for j in 0..nc {
@@ -256,10 +258,9 @@ impl FilmSolver {
     /// The force change F_u·a of the film update `a` (column 0 of `du`) and the condensed
     /// stiffness K_s + F_u·B (columns 1, 2), from the current branch of every cell.
     fn force_linearization(&self, _s: &JournalState, du: &[f64]) -> ([f64; 2], [[f64; 2]; 2]) {
-        let g = self.problem.geometry;
-        let (nz, nc) = (self.problem.grid.n_axial, self.problem.grid.n_circ);
+        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
         let n = nz * nc;
-        let da = g.radius_m * self.d_theta * g.length_m / nz as f64;
+        let da = self.cell_area_m2();
         let sigma = self.surface.sigma_m();
         let mut fa = [0.0; 2];
         let mut k = [[0.0; 2]; 2];

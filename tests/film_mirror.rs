@@ -1,0 +1,547 @@
+//! Mirror symmetry of aligned films: the half-grid solver (`FilmSettings::mirror_symmetry`)
+//! against the full grid (setting off) on the same problems.
+//!
+//! Tolerance 1e-8 relative: both solve the same discrete equations (the half grid is the
+//! full one restricted to mirror-symmetric fields), and the solver takes the same decisions
+//! on both (branch-flip counts are scaled to the full grid), so what differs is the
+//! round-off of a different elimination order, amplified at most to the point where a
+//! Newton iteration stops (film tolerance 1e-10 steady, 1e-8 in a time step). Quantities
+//! that vanish by symmetry (moments) are compared with the force times the width instead.
+
+use lubeopt::cycle::{run_cycles, CycleResult, CycleSettings, LoadDiagram};
+use lubeopt::elastic::LayerCompliance;
+use lubeopt::film::*;
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+const TOL: f64 = 1e-8;
+
+fn grid(n_axial: usize, n_circ: usize) -> Grid {
+    Grid { n_axial, n_circ }
+}
+
+fn problem(g: Grid) -> FilmProblem {
+    FilmProblem::representative_main_bearing(g)
+}
+
+fn settings(mirror: bool) -> FilmSettings {
+    FilmSettings {
+        mirror_symmetry: mirror,
+        tilt_sensitivities: false,
+        ..FilmSettings::default()
+    }
+}
+
+fn pair(p: &FilmProblem) -> (FilmSolver, FilmSolver) {
+    let pattern = Arc::new(FilmPattern::new(p.grid).unwrap());
+    let m = FilmSolver::new(p.clone(), pattern.clone(), settings(true)).unwrap();
+    let f = FilmSolver::new(p.clone(), pattern, settings(false)).unwrap();
+    (m, f)
+}
+
+/// Largest relative difference of a against b over named values; `floor` guards zeros.
+fn worst(pairs: &[(&str, f64, f64, f64)]) -> (f64, String) {
+    let mut w = (0.0f64, String::new());
+    for &(name, a, b, floor) in pairs {
+        let d = (a - b).abs() / b.abs().max(floor);
+        if d > w.0 || d.is_nan() {
+            w = (d, format!("{name}: {a:e} vs {b:e}"));
+        }
+    }
+    w
+}
+
+/// Compares two solutions of the same film: every scalar the solver returns, the
+/// sensitivities' force rows and position columns, and the fields (relative to their max).
+fn compare(a: &FilmSolution, b: &FilmSolution, length_m: f64) -> f64 {
+    let fscale = b.force_n[0].hypot(b.force_n[1]).max(1.0);
+    let qscale = b
+        .edge_flow_m3_s
+        .abs()
+        .max(b.supply_flow_m3_s.abs())
+        .max(1e-12);
+    let mut v = vec![
+        ("Fx", a.force_n[0], b.force_n[0], fscale),
+        ("Fy", a.force_n[1], b.force_n[1], fscale),
+        ("Fhx", a.hydro_force_n[0], b.hydro_force_n[0], fscale),
+        ("Fhy", a.hydro_force_n[1], b.hydro_force_n[1], fscale),
+        ("Fax", a.asperity_force_n[0], b.asperity_force_n[0], fscale),
+        ("Fay", a.asperity_force_n[1], b.asperity_force_n[1], fscale),
+        ("Mx", a.moment_nm[0], b.moment_nm[0], fscale * length_m),
+        ("My", a.moment_nm[1], b.moment_nm[1], fscale * length_m),
+        ("P_h", a.hydraulic_power_w, b.hydraulic_power_w, 1e-9),
+        ("P_a", a.asperity_power_w, b.asperity_power_w, 1e-6),
+        (
+            "T_full",
+            a.hydraulic_torque_full_film_nm,
+            b.hydraulic_torque_full_film_nm,
+            1e-12,
+        ),
+        ("h_min", a.h_min_m, b.h_min_m, 1e-12),
+        ("h_min_theta", a.h_min_theta_rad, b.h_min_theta_rad, 1.0),
+        ("h_min_z", a.h_min_z_m, b.h_min_z_m, length_m),
+        ("p_max", a.p_max_pa, b.p_max_pa, 1.0),
+        ("pa_max", a.p_asperity_max_pa, b.p_asperity_max_pa, 1e3),
+        ("contact", a.contact_ratio, b.contact_ratio, 1e-3),
+        (
+            "cavitated",
+            a.cavitated_fraction,
+            b.cavitated_fraction,
+            1e-3,
+        ),
+        ("Q_supply", a.supply_flow_m3_s, b.supply_flow_m3_s, qscale),
+        ("Q_edge", a.edge_flow_m3_s, b.edge_flow_m3_s, qscale),
+        ("Q_feed", a.feed_inflow_m3_s, b.feed_inflow_m3_s, qscale),
+        ("V", a.stored_volume_m3, b.stored_volume_m3, 1e-15),
+        ("dV/dt", a.storage_rate_m3_s, b.storage_rate_m3_s, qscale),
+    ];
+    let mut sens = Vec::new();
+    if let (Some(sa), Some(sb)) = (&a.sensitivities, &b.sensitivities) {
+        let kscale = (0..2)
+            .flat_map(|r| (0..2).map(move |c| (r, c)))
+            .fold(0.0f64, |m, (r, c)| m.max(sb.jacobian[r][c].abs()));
+        for r in 0..2 {
+            for c in 0..2 {
+                sens.push((sa.jacobian[r][c], sb.jacobian[r][c], kscale));
+            }
+        }
+    }
+    for (a, b, s) in &sens {
+        v.push(("K", *a, *b, *s));
+    }
+    let (mut w, mut what) = worst(&v);
+    for (name, fa, fb) in [
+        ("pressure", &a.pressure_pa, &b.pressure_pa),
+        ("fill", &a.fill, &b.fill),
+        ("film", &a.film_m, &b.film_m),
+    ] {
+        assert_eq!(fa.len(), fb.len(), "{name} field length");
+        let scale = fb.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-30);
+        let d = fa
+            .iter()
+            .zip(fb)
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+            / scale;
+        if d > w {
+            (w, what) = (d, format!("field {name}"));
+        }
+    }
+    eprintln!("worst relative difference {w:e} ({what})");
+    w
+}
+
+fn states(c: f64) -> Vec<JournalState> {
+    [(0.3, 0.0), (0.6, 1.0), (0.85, 2.5), (0.97, -2.0)]
+        .iter()
+        .map(|&(eps, ang)| {
+            let a: f64 = ang;
+            JournalState::at(eps * c * a.cos(), eps * c * a.sin())
+        })
+        .collect()
+}
+
+/// Steady solves on a sequence of aligned states (warm starts, exact sensitivities), on a
+/// grid without (8 × 64) and with (12 × 120, 24 × 240) the coarse-grid cold start, rigid and
+/// elastic: the mirrored solver stays on the half grid and agrees with the full one.
+#[test]
+fn steady_solves_agree_with_the_full_grid() {
+    for (g, elastic) in [
+        (grid(8, 64), false),
+        (grid(12, 120), false),
+        (grid(24, 240), false),
+        (grid(12, 120), true),
+    ] {
+        let mut p = problem(g);
+        if elastic {
+            p.compliance = Some(LayerCompliance {
+                thickness_m: 1e-3,
+                youngs_modulus_pa: 90e9,
+                poisson_ratio: 0.33,
+            });
+        }
+        let (mut m, mut f) = pair(&p);
+        assert!(m.is_mirrored(), "{g:?}: the mirror was not chosen");
+        assert!(!f.is_mirrored());
+        for st in states(p.geometry.clearance_m) {
+            let a = m.solve(&st).unwrap();
+            let b = f.solve(&st).unwrap();
+            assert!(m.is_mirrored(), "an aligned solve left the half grid");
+            assert!(a.sensitivities.is_some());
+            let w = compare(&a, &b, p.geometry.length_m);
+            assert!(w < TOL, "{g:?} elastic {elastic} at {st:?}: {w:e}");
+            assert_eq!(m.state_vector().len(), g.cells());
+        }
+    }
+}
+
+/// The design-chart feed (an axial line following the journal) is symmetric too.
+#[test]
+fn following_feed_agrees_with_the_full_grid() {
+    let p = chart_problem(0.5, grid(12, 120));
+    let (mut m, mut f) = pair(&p);
+    assert!(m.is_mirrored());
+    let st = JournalState::at(0.5 * p.geometry.clearance_m, 0.3 * p.geometry.clearance_m);
+    let w = compare(
+        &m.solve(&st).unwrap(),
+        &f.solve(&st).unwrap(),
+        p.geometry.length_m,
+    );
+    assert!(w < TOL, "{w:e}");
+}
+
+/// Equilibrium under a load (position Newton with the coarse-grid cold start).
+#[test]
+fn equilibrium_agrees_with_the_full_grid() {
+    for g in [grid(8, 64), grid(12, 120)] {
+        let p = problem(g);
+        let (mut m, mut f) = pair(&p);
+        let load = LoadTarget {
+            force_n: [2e3, -25e3],
+        };
+        let set = EquilibriumSettings {
+            tolerance: 1e-10,
+            ..Default::default()
+        };
+        let a = solve_equilibrium(&mut m, load, None, set).unwrap();
+        let b = solve_equilibrium(&mut f, load, None, set).unwrap();
+        assert!(m.is_mirrored());
+        let c = p.geometry.clearance_m;
+        let de = (a.state.ex_m - b.state.ex_m).hypot(a.state.ey_m - b.state.ey_m) / c;
+        eprintln!("{g:?}: position difference {de:e} c");
+        assert!(de < TOL, "{g:?}: positions differ by {de:e} c");
+        let w = compare(&a.solution, &b.solution, p.geometry.length_m);
+        assert!(w < TOL, "{g:?}: {w:e}");
+    }
+}
+
+fn synthetic() -> LoadDiagram {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("studies/load-diagrams/main-bearing-synthetic.csv");
+    LoadDiagram::from_csv(&path).unwrap()
+}
+
+fn cycle(p: &FilmProblem, mirror: bool, diagram: &LoadDiagram, step_deg: f64) -> CycleResult {
+    let mut s = FilmSolver::with_problem(p.clone(), settings(mirror)).unwrap();
+    let r = run_cycles(
+        &mut s,
+        diagram,
+        CycleSettings {
+            step_deg,
+            max_cycles: 1,
+            ..Default::default()
+        },
+        |_| {},
+    )
+    .unwrap();
+    assert_eq!(s.is_mirrored(), mirror, "the cycle left the half grid");
+    r
+}
+
+/// One engine cycle (bordered time steps, BDF2, with its fallbacks) on the synthetic main
+/// bearing diagram and on a rotating load: every step's outputs agree, and so does the
+/// cycle's mass balance.
+#[test]
+fn cycle_agrees_with_the_full_grid() {
+    let rot = LoadDiagram::rotating(20e3, 0.5, -PI / 2.0, 2.0);
+    for (g, step, diagram) in [
+        (grid(8, 64), 8.0, synthetic()),
+        (grid(12, 120), 4.0, synthetic()),
+        (grid(8, 64), 8.0, rot),
+    ] {
+        let p = problem(g);
+        let a = cycle(&p, true, &diagram, step);
+        let b = cycle(&p, false, &diagram, step);
+        assert_eq!(a.steps.len(), b.steps.len());
+        let c = p.geometry.clearance_m;
+        let mut w = 0.0f64;
+        for (x, y) in a.steps.iter().zip(&b.steps) {
+            let fscale = y.load_n[0].hypot(y.load_n[1]).max(1.0);
+            let q = y.edge_flow_m3_s.abs().max(y.supply_flow_m3_s.abs());
+            let (d, what) = worst(&[
+                ("ex", x.eccentricity_m[0], y.eccentricity_m[0], c),
+                ("ey", x.eccentricity_m[1], y.eccentricity_m[1], c),
+                ("h_min", x.h_min_m, y.h_min_m, 1e-12),
+                ("h_min_z", x.h_min_z_m, y.h_min_z_m, p.geometry.length_m),
+                ("p_max", x.p_max_pa, y.p_max_pa, 1.0),
+                ("P_h", x.hydraulic_power_w, y.hydraulic_power_w, 1e-9),
+                ("P_a", x.asperity_power_w, y.asperity_power_w, 1e-6),
+                ("F_a", x.asperity_force_n, y.asperity_force_n, fscale),
+                ("contact", x.contact_ratio, y.contact_ratio, 1e-3),
+                ("Q_s", x.supply_flow_m3_s, y.supply_flow_m3_s, q),
+                ("Q_e", x.edge_flow_m3_s, y.edge_flow_m3_s, q),
+                ("dV", x.storage_rate_m3_s, y.storage_rate_m3_s, q),
+                (
+                    "Mx",
+                    x.moment_nm[0],
+                    y.moment_nm[0],
+                    fscale * p.geometry.length_m,
+                ),
+                (
+                    "My",
+                    x.moment_nm[1],
+                    y.moment_nm[1],
+                    fscale * p.geometry.length_m,
+                ),
+            ]);
+            if d > w {
+                eprintln!("{g:?} {}°: {d:e} ({what})", x.crank_angle_deg);
+            }
+            w = w.max(d);
+        }
+        let (ma, mb) = (a.summary.mass_balance_error, b.summary.mass_balance_error);
+        eprintln!(
+            "{g:?} @{step}°: worst step difference {w:e}, mass balance {ma:e} vs {mb:e}, \
+             factorizations {} vs {}",
+            a.summary.factorizations, b.summary.factorizations
+        );
+        assert!(w < TOL, "{g:?}: steps differ by {w:e}");
+        assert!(ma <= 2.0 * mb + 1e-12, "mass balance {ma:e} vs {mb:e}");
+    }
+}
+
+/// A feed hole off the mid-plane breaks the symmetry: the mirror is not used, and the answers
+/// are those of the setting off, to the last bit (the same code path). A hole at the
+/// mid-plane of an even grid sits on one cell row (k = n/2), so it breaks it too.
+#[test]
+fn asymmetric_supply_disables_the_mirror() {
+    for z_m in [0.01, 0.0] {
+        let mut p = problem(grid(8, 64));
+        p.supply = vec![Supply {
+            feature: SupplyFeature::Hole {
+                center_rad: PI / 2.0,
+                z_m,
+                diameter_m: 4e-3,
+            },
+            pressure_pa: 3e5,
+        }];
+        let (mut m, mut f) = pair(&p);
+        assert!(
+            !m.is_mirrored(),
+            "z = {z_m}: mirror chosen on an asymmetric feed"
+        );
+        let st = JournalState::at(0.7 * p.geometry.clearance_m, 0.0);
+        let (a, b) = (m.solve(&st).unwrap(), f.solve(&st).unwrap());
+        assert_eq!(a.force_n, b.force_n);
+        assert_eq!(a.moment_nm, b.moment_nm);
+        assert_eq!(a.edge_flow_m3_s, b.edge_flow_m3_s);
+        assert_eq!(a.pressure_pa, b.pressure_pa);
+    }
+    // Two holes placed symmetrically (on cell rows 1 and 6) keep it.
+    let mut p = problem(grid(8, 64));
+    p.supply = [-0.0125, 0.0125]
+        .iter()
+        .map(|&z_m| Supply {
+            feature: SupplyFeature::Hole {
+                center_rad: PI / 2.0,
+                z_m,
+                diameter_m: 6e-3,
+            },
+            pressure_pa: 3e5,
+        })
+        .collect();
+    let (mut m, mut f) = pair(&p);
+    assert!(m.is_mirrored());
+    let st = JournalState::at(0.7 * p.geometry.clearance_m, 0.0);
+    let w = compare(
+        &m.solve(&st).unwrap(),
+        &f.solve(&st).unwrap(),
+        p.geometry.length_m,
+    );
+    assert!(w < TOL, "{w:e}");
+}
+
+/// Odd grids, and the setting off, stay on the full grid.
+#[test]
+fn odd_grid_and_setting_off_use_the_full_grid() {
+    let p = problem(grid(9, 64));
+    let s = FilmSolver::with_problem(p, settings(true)).unwrap();
+    assert!(!s.is_mirrored());
+    let p = problem(grid(8, 64));
+    let mut s = FilmSolver::with_problem(p, settings(true)).unwrap();
+    assert!(s.is_mirrored());
+    s.set_settings(settings(false));
+    assert!(!s.is_mirrored());
+}
+
+/// Steady: a tilted solve after aligned ones leaves the half grid and gives what a full-grid
+/// solver gives (with the same warm-start history); so does a request for tilt
+/// sensitivities at an aligned state, whose moment/tilt terms the half grid cannot give.
+#[test]
+fn tilt_after_aligned_solves_switches_to_the_full_grid() {
+    let p = problem(grid(12, 120));
+    let c = p.geometry.clearance_m;
+    let (mut m, mut f) = pair(&p);
+    for st in states(c).iter().take(2) {
+        m.solve(st).unwrap();
+        f.solve(st).unwrap();
+    }
+    let tilted = JournalState {
+        tilt_x: 0.2 * c / p.geometry.length_m,
+        tilt_y: -0.3 * c / p.geometry.length_m,
+        ..states(c)[2]
+    };
+    let a = m.solve(&tilted).unwrap();
+    assert!(!m.is_mirrored(), "a tilted solve stayed on the half grid");
+    let b = f.solve(&tilted).unwrap();
+    let w = compare(&a, &b, p.geometry.length_m);
+    assert!(w < TOL, "{w:e}");
+    assert!(b.moment_nm[0].abs() > 1e-3 * b.force_n[0].hypot(b.force_n[1]) * 0.04);
+    // Also against a fresh full-grid solver (cold start).
+    let mut fresh = FilmSolver::with_problem(p.clone(), settings(false)).unwrap();
+    let w = compare(&a, &fresh.solve(&tilted).unwrap(), p.geometry.length_m);
+    assert!(w < TOL, "fresh: {w:e}");
+
+    // Tilt sensitivities asked for at an aligned state.
+    let (mut m, mut f) = pair(&p);
+    let st = states(c)[1];
+    m.solve(&st).unwrap();
+    f.solve(&st).unwrap();
+    let tilt_on = FilmSettings {
+        tilt_sensitivities: true,
+        ..settings(true)
+    };
+    m.set_settings(tilt_on);
+    f.set_settings(FilmSettings {
+        mirror_symmetry: false,
+        ..tilt_on
+    });
+    let a = m.solve(&st).unwrap();
+    assert!(!m.is_mirrored());
+    let b = f.solve(&st).unwrap();
+    let (ja, jb) = (a.sensitivities.unwrap(), b.sensitivities.unwrap());
+    let scale = jb.jacobian[2][2].abs().max(jb.jacobian[3][3].abs());
+    assert!(scale > 0.0);
+    for r in 0..4 {
+        for col in 0..4 {
+            let d = (ja.jacobian[r][col] - jb.jacobian[r][col]).abs();
+            let s = if r < 2 && col < 2 {
+                jb.jacobian[0][0].abs().max(jb.jacobian[1][1].abs())
+            } else {
+                scale
+            };
+            assert!(
+                d < 1e-7 * s,
+                "J[{r}][{col}] {} vs {}",
+                ja.jacobian[r][col],
+                jb.jacobian[r][col]
+            );
+        }
+    }
+}
+
+/// Transient: aligned time steps (BDF2 history), then a tilted step: the mirrored solver
+/// carries its old levels and warm start across and matches a full-grid solver that took
+/// the same steps; an older half-grid checkpoint restored afterwards is mirrored too.
+#[test]
+fn tilted_step_after_aligned_transient_matches_the_full_grid() {
+    let p = problem(grid(8, 64));
+    let c = p.geometry.clearance_m;
+    let (mut m, mut f) = pair(&p);
+    let dt = 8f64.to_radians() / p.speed_rad_s;
+    let st0 = JournalState::at(0.0, -0.6 * c);
+    for s in [&mut m, &mut f] {
+        s.solve(&st0).unwrap();
+        s.begin_transient(dt).unwrap();
+    }
+    let mut guess = st0;
+    let mut checkpoint = None;
+    for i in 0..4 {
+        let ang = -PI / 2.0 + 0.3 * i as f64;
+        let w = [20e3 * ang.cos(), 20e3 * ang.sin()];
+        let a = m
+            .solve_step(w, guess, None, 20e3, StepSettings::default())
+            .unwrap();
+        let b = f
+            .solve_step(w, guess, None, 20e3, StepSettings::default())
+            .unwrap();
+        m.accept_step();
+        f.accept_step();
+        let w = compare(&a.solution, &b.solution, p.geometry.length_m);
+        assert!(w < TOL, "step {i}: {w:e}");
+        guess = a.state;
+        if i == 1 {
+            checkpoint = Some((
+                m.transient_checkpoint().unwrap(),
+                f.transient_checkpoint().unwrap(),
+            ));
+        }
+    }
+    assert!(m.is_mirrored());
+    let tilted = JournalState {
+        tilt_x: 0.1 * c / p.geometry.length_m,
+        tilt_y: 0.2 * c / p.geometry.length_m,
+        ..guess
+    };
+    let a = m.solve(&tilted).unwrap();
+    assert!(!m.is_mirrored());
+    let b = f.solve(&tilted).unwrap();
+    let w = compare(&a, &b, p.geometry.length_m);
+    assert!(w < TOL, "tilted step: {w:e}");
+    // Back to the checkpoint taken on the half grid, then the same tilted step again.
+    let (cm, cf) = checkpoint.unwrap();
+    m.restore_transient(&cm);
+    f.restore_transient(&cf);
+    let a = m.solve(&tilted).unwrap();
+    let b = f.solve(&tilted).unwrap();
+    let w = compare(&a, &b, p.geometry.length_m);
+    assert!(w < TOL, "tilted step from the checkpoint: {w:e}");
+}
+
+/// Leaving the half grid carries the warm start across: right after the switch (the setting
+/// turned off) the universal variable is the full solver's, in a steady sequence and in a
+/// transient, and the next time step agrees.
+#[test]
+fn leaving_the_half_grid_keeps_the_warm_start() {
+    let p = problem(grid(12, 120));
+    let c = p.geometry.clearance_m;
+    let close = |a: &[f64], b: &[f64]| {
+        assert_eq!(a.len(), b.len());
+        let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let d = a
+            .iter()
+            .zip(b)
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+            / scale;
+        eprintln!("warm start difference {d:e}");
+        assert!(d < TOL, "warm starts differ by {d:e}");
+    };
+    let (mut m, mut f) = pair(&p);
+    for st in states(c).iter().take(3) {
+        m.solve(st).unwrap();
+        f.solve(st).unwrap();
+    }
+    m.set_settings(settings(false));
+    assert!(!m.is_mirrored());
+    close(&m.state_vector(), &f.state_vector());
+
+    let (mut m, mut f) = pair(&p);
+    let dt = 4f64.to_radians() / p.speed_rad_s;
+    let st0 = JournalState::at(0.0, -0.6 * c);
+    for s in [&mut m, &mut f] {
+        s.solve(&st0).unwrap();
+        s.begin_transient(dt).unwrap();
+    }
+    let w = [5e3, -20e3];
+    let mut guess = st0;
+    for _ in 0..3 {
+        let a = m
+            .solve_step(w, guess, None, 20e3, StepSettings::default())
+            .unwrap();
+        f.solve_step(w, guess, None, 20e3, StepSettings::default())
+            .unwrap();
+        m.accept_step();
+        f.accept_step();
+        guess = a.state;
+    }
+    m.set_settings(settings(false));
+    assert!(!m.is_mirrored());
+    close(&m.state_vector(), &f.state_vector());
+    let a = m
+        .solve_step(w, guess, None, 20e3, StepSettings::default())
+        .unwrap();
+    let b = f
+        .solve_step(w, guess, None, 20e3, StepSettings::default())
+        .unwrap();
+    let d = compare(&a.solution, &b.solution, p.geometry.length_m);
+    assert!(d < TOL, "step after the switch: {d:e}");
+}
