@@ -33,9 +33,18 @@ fn settings(mirror: bool) -> FilmSettings {
 }
 
 fn pair(p: &FilmProblem) -> (FilmSolver, FilmSolver) {
+    pair_with(p, settings(true))
+}
+
+/// A solver with the mirror setting as in `s` and one with it off, on one shared pattern.
+fn pair_with(p: &FilmProblem, s: FilmSettings) -> (FilmSolver, FilmSolver) {
     let pattern = Arc::new(FilmPattern::new(p.grid).unwrap());
-    let m = FilmSolver::new(p.clone(), pattern.clone(), settings(true)).unwrap();
-    let f = FilmSolver::new(p.clone(), pattern, settings(false)).unwrap();
+    let m = FilmSolver::new(p.clone(), pattern.clone(), s).unwrap();
+    let off = FilmSettings {
+        mirror_symmetry: false,
+        ..s
+    };
+    let f = FilmSolver::new(p.clone(), pattern, off).unwrap();
     (m, f)
 }
 
@@ -97,12 +106,27 @@ fn compare(a: &FilmSolution, b: &FilmSolution, length_m: f64) -> f64 {
     ];
     let mut sens = Vec::new();
     if let (Some(sa), Some(sb)) = (&a.sensitivities, &b.sensitivities) {
-        let kscale = (0..2)
-            .flat_map(|r| (0..2).map(move |c| (r, c)))
-            .fold(0.0f64, |m, (r, c)| m.max(sb.jacobian[r][c].abs()));
-        for r in 0..2 {
-            for c in 0..2 {
-                sens.push((sa.jacobian[r][c], sb.jacobian[r][c], kscale));
+        // Per block: force/position (N/m), force/tilt and moment/position (N, zero for an
+        // aligned journal: against K·L), moment/tilt (N·m).
+        let block_max = |r0: usize, c0: usize| {
+            let mut m = 0.0f64;
+            for r in r0..r0 + 2 {
+                for c in c0..c0 + 2 {
+                    m = m.max(sb.jacobian[r][c].abs());
+                }
+            }
+            m
+        };
+        let kpp = block_max(0, 0).max(1e-30);
+        let kmt = block_max(2, 2).max(kpp * length_m * length_m);
+        for r in 0..4 {
+            for c in 0..4 {
+                let scale = match (r < 2, c < 2) {
+                    (true, true) => kpp,
+                    (false, false) => kmt,
+                    _ => kpp * length_m,
+                };
+                sens.push((sa.jacobian[r][c], sb.jacobian[r][c], scale));
             }
         }
     }
@@ -140,16 +164,19 @@ fn states(c: f64) -> Vec<JournalState> {
         .collect()
 }
 
-/// Steady solves on a sequence of aligned states (warm starts, exact sensitivities), on a
-/// grid without (8 × 64) and with (12 × 120, 24 × 240) the coarse-grid cold start, rigid and
-/// elastic: the mirrored solver stays on the half grid and agrees with the full one.
+/// Steady solves on a sequence of aligned states (warm starts, exact sensitivities with and
+/// without the tilt columns), on a grid without (8 × 64) and with (12 × 120, 24 × 240) the
+/// coarse-grid cold start, rigid and elastic: the mirrored solver stays on the half grid
+/// and agrees with the full one, the moment/tilt sensitivities included.
 #[test]
 fn steady_solves_agree_with_the_full_grid() {
-    for (g, elastic) in [
-        (grid(8, 64), false),
-        (grid(12, 120), false),
-        (grid(24, 240), false),
-        (grid(12, 120), true),
+    for (g, elastic, tilt) in [
+        (grid(8, 64), false, false),
+        (grid(8, 64), false, true),
+        (grid(12, 120), false, true),
+        (grid(24, 240), false, false),
+        (grid(12, 120), true, false),
+        (grid(12, 120), true, true),
     ] {
         let mut p = problem(g);
         if elastic {
@@ -159,7 +186,13 @@ fn steady_solves_agree_with_the_full_grid() {
                 poisson_ratio: 0.33,
             });
         }
-        let (mut m, mut f) = pair(&p);
+        let (mut m, mut f) = pair_with(
+            &p,
+            FilmSettings {
+                tilt_sensitivities: tilt,
+                ..settings(true)
+            },
+        );
         assert!(m.is_mirrored(), "{g:?}: the mirror was not chosen");
         assert!(!f.is_mirrored());
         for st in states(p.geometry.clearance_m) {
@@ -167,8 +200,18 @@ fn steady_solves_agree_with_the_full_grid() {
             let b = f.solve(&st).unwrap();
             assert!(m.is_mirrored(), "an aligned solve left the half grid");
             assert!(a.sensitivities.is_some());
+            if tilt {
+                let j = b.sensitivities.unwrap().jacobian;
+                assert!(
+                    j[2][2].abs() > 0.0 && j[3][3].abs() > 0.0,
+                    "no moment/tilt terms"
+                );
+            }
             let w = compare(&a, &b, p.geometry.length_m);
-            assert!(w < TOL, "{g:?} elastic {elastic} at {st:?}: {w:e}");
+            assert!(
+                w < TOL,
+                "{g:?} elastic {elastic} tilt {tilt} at {st:?}: {w:e}"
+            );
             assert_eq!(m.state_vector().len(), g.cells());
         }
     }
@@ -391,7 +434,7 @@ fn tilt_after_aligned_solves_switches_to_the_full_grid() {
     let w = compare(&a, &fresh.solve(&tilted).unwrap(), p.geometry.length_m);
     assert!(w < TOL, "fresh: {w:e}");
 
-    // Tilt sensitivities asked for at an aligned state.
+    // Tilt sensitivities asked for at an aligned state: computed on the half grid.
     let (mut m, mut f) = pair(&p);
     let st = states(c)[1];
     m.solve(&st).unwrap();
@@ -406,7 +449,7 @@ fn tilt_after_aligned_solves_switches_to_the_full_grid() {
         ..tilt_on
     });
     let a = m.solve(&st).unwrap();
-    assert!(!m.is_mirrored());
+    assert!(m.is_mirrored());
     let b = f.solve(&st).unwrap();
     let (ja, jb) = (a.sensitivities.unwrap(), b.sensitivities.unwrap());
     let scale = jb.jacobian[2][2].abs().max(jb.jacobian[3][3].abs());
@@ -467,6 +510,18 @@ fn tilted_step_after_aligned_transient_matches_the_full_grid() {
         }
     }
     assert!(m.is_mirrored());
+    // An aligned time step with tilt sensitivities (the storage term is in the odd system
+    // too), then the tilted one, whose predictor uses the mirrored odd tangent.
+    for s in [&mut m, &mut f] {
+        let mut set = s.settings();
+        set.tilt_sensitivities = true;
+        s.set_settings(set);
+    }
+    let a = m.solve(&guess).unwrap();
+    let b = f.solve(&guess).unwrap();
+    assert!(m.is_mirrored());
+    let w = compare(&a, &b, p.geometry.length_m);
+    assert!(w < TOL, "aligned step with tilt sensitivities: {w:e}");
     let tilted = JournalState {
         tilt_x: 0.1 * c / p.geometry.length_m,
         tilt_y: 0.2 * c / p.geometry.length_m,

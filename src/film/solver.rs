@@ -29,15 +29,14 @@ pub struct FilmSettings {
     /// good for Newton iterations on the journal position) or exact.
     pub sensitivities: SensitivityMode,
     /// Include the tilt columns of the sensitivities (else they are zero; only valid with the
-    /// tilts held fixed). With sensitivities on, this moves a mirror-half workspace to the
-    /// full grid at the next solve (see [`FilmSolver`], "Mirror symmetry").
+    /// tilts held fixed). On the mirror half grid they cost one more factorization of the
+    /// half matrix (see [`FilmSolver`], "Mirror symmetry").
     pub tilt_sensitivities: bool,
     /// Keep the pressure, fill and film fields in the solution.
     pub keep_fields: bool,
     /// Solve aligned journals on the axial half grid (see [`FilmSolver`], "Mirror symmetry"):
     /// the same answers, half the unknowns. Used only when the problem qualifies; the solver
-    /// returns to the full grid by itself, for good, at the first tilted state or request for
-    /// tilt sensitivities.
+    /// returns to the full grid by itself, for good, at the first tilted state.
     pub mirror_symmetry: bool,
 }
 
@@ -143,12 +142,15 @@ const KAPPA: f64 = 1.0;
 /// n_axial × n_circ, and h_min_z is the z < 0 one of a mirror pair (the full grid picks the
 /// same on exact ties, its first cell in j·n_axial + k order).
 ///
+/// The tilt sensitivities (dh/dγ = −z·(cos θ, sin θ) is odd) are the odd solution: they solve
+/// the same half grid with the mid-plane face antisymmetric instead (one more factorization
+/// of the half matrix, see `odd_solve`), and give the moment/tilt terms.
+///
 /// It is chosen at construction when [`FilmSettings::mirror_symmetry`] is set, n_axial is
-/// even with n_axial/2 ≥ 2 and the feed map is symmetric. The moment/tilt sensitivities need
-/// the odd solution, which the half grid does not carry: a request for tilt sensitivities,
-/// a tilted state, an asymmetric warm start or deformation, or switching the setting off,
-/// moves the workspace to the full grid for good, its warm start, transient history and
-/// tangent mirrored across, so the answers stay those of the full grid.
+/// even with n_axial/2 ≥ 2 and the feed map is symmetric. A tilted state, an asymmetric warm
+/// start or deformation, a full-grid checkpoint, or switching the setting off moves the
+/// workspace to the full grid for good, its warm start, transient history and tangent
+/// mirrored across, so the answers stay those of the full grid.
 pub struct FilmSolver {
     problem: FilmProblem,
     /// The pattern solved on: the problem's grid, or its axial half (`mirror_face`).
@@ -199,6 +201,9 @@ pub struct FilmSolver {
     a_th: Vec<f64>,
     da_th: Vec<f64>,
     t_z: Vec<f64>,
+    /// Transmissibility of the mid-plane face per column j on the mirror half (what the full
+    /// grid uses there; it only enters the odd, tilt-sensitivity system), else empty.
+    t_mid: Vec<f64>,
     dt_z: Vec<f64>,
     deformation: Option<Vec<f64>>,
     /// Shell compliance C = t/E_c, m/Pa, when the shell is elastic (δ = C·p is then part of
@@ -214,6 +219,10 @@ pub struct FilmSolver {
     rhs: Vec<f64>,
     x: Vec<f64>,
     lu: NumericLu<usize, f64>,
+    /// Mirror half: the factors of the odd (antisymmetric) Jacobian for the tilt columns of
+    /// the sensitivities, and its values.
+    lu_odd: NumericLu<usize, f64>,
+    values_odd: Vec<f64>,
     mem: MemBuffer,
     kmem: MemBuffer,
     /// The numeric LU holds the factors of some earlier Jacobian of this workspace.
@@ -325,6 +334,12 @@ impl FilmSolver {
     /// A per-cell field in the full n_axial × n_circ layout: a full-grid field as it is, a
     /// half-grid one (length cells/2) mirrored about the mid-plane.
     fn to_full_layout(&self, x: &[f64]) -> Vec<f64> {
+        self.to_full_layout_signed(x, 1.0)
+    }
+
+    /// As [`Self::to_full_layout`], the mirror image (z > 0) multiplied by `sign` (−1 for
+    /// odd fields).
+    fn to_full_layout_signed(&self, x: &[f64], sign: f64) -> Vec<f64> {
         let (nzf, nc) = (self.problem.grid.n_axial, self.problem.grid.n_circ);
         if x.len() != (nzf / 2) * nc {
             return x.to_vec();
@@ -333,7 +348,11 @@ impl FilmSolver {
         let mut out = vec![0.0; nzf * nc];
         for j in 0..nc {
             for k in 0..nzf {
-                out[j * nzf + k] = x[j * nzh + k.min(nzf - 1 - k)];
+                out[j * nzf + k] = if k < nzh {
+                    x[j * nzh + k]
+                } else {
+                    sign * x[j * nzh + nzf - 1 - k]
+                };
             }
         }
         out
@@ -383,7 +402,9 @@ impl FilmSolver {
         full.transient = self.transient.as_ref().map(|t| self.transient_to_full(t));
         full.deformation = self.deformation.as_ref().map(|d| self.to_full_layout(d));
         for col in 0..self.tangent_cols {
-            let t = self.to_full_layout(&self.tangent[col * n..(col + 1) * n]);
+            // du/dex, du/dey are even about the mid-plane, du/dγx, du/dγy odd.
+            let sign = if col < 2 { 1.0 } else { -1.0 };
+            let t = self.to_full_layout_signed(&self.tangent[col * n..(col + 1) * n], sign);
             full.tangent[col * nf..(col + 1) * nf].copy_from_slice(&t);
         }
         full.tangent_cols = self.tangent_cols;
@@ -408,15 +429,10 @@ impl FilmSolver {
     }
 
     /// Leaves the half grid when the state or the settings break the mirror symmetry: a
-    /// tilt, tilt sensitivities asked for (the moment/tilt terms need the odd solution), or
-    /// the setting switched off.
+    /// tilt, or the setting switched off.
     fn leave_mirror_if_needed(&mut self, st: &JournalState) {
-        let s = &self.settings;
         if self.mirror_face
-            && (st.tilt_x != 0.0
-                || st.tilt_y != 0.0
-                || !s.mirror_symmetry
-                || (s.tilt_sensitivities && s.sensitivities != SensitivityMode::Off))
+            && (st.tilt_x != 0.0 || st.tilt_y != 0.0 || !self.settings.mirror_symmetry)
         {
             self.leave_mirror();
         }
@@ -532,6 +548,7 @@ impl FilmSolver {
             a_th: vec![0.0; n],
             da_th: vec![0.0; n],
             t_z: vec![0.0; nc * (nz + 1)],
+            t_mid: if mirror { vec![0.0; nc] } else { Vec::new() },
             dt_z: vec![0.0; nc * (nz + 1)],
             deformation: None,
             compliance,
@@ -546,6 +563,8 @@ impl FilmSolver {
             rhs: vec![0.0; RHS_COLS * n],
             x: vec![0.0; RHS_COLS * n],
             lu: NumericLu::new(),
+            lu_odd: NumericLu::new(),
+            values_odd: Vec::new(),
             mem: MemBuffer::new(req),
             kmem: MemBuffer::new(kreq),
             lu_ready: false,
@@ -918,9 +937,12 @@ impl FilmSolver {
                 if kf == nz && self.mirror_face {
                     // The mid-plane symmetry face: no flux, like a closed wall (the struct's
                     // docs). Every face term of the residual, Jacobian and sensitivities
-                    // carries t_z or dt_z, so this is the whole boundary condition.
+                    // carries t_z or dt_z, so this is the whole boundary condition. The full
+                    // grid's interior-face value is kept for the odd system.
                     self.t_z[idx] = 0.0;
                     self.dt_z[idx] = 0.0;
+                    let hf = gap(cc, sc, self.z_f[kf]) + delta.map_or(0.0, |d| d[j * nz + nz - 1]);
+                    self.t_mid[j] = table.eval(hf).kz * d_theta / d_zeta;
                     continue;
                 }
                 let z = self.z_f[kf];
@@ -1640,7 +1662,14 @@ impl FilmSolver {
             SensitivityMode::Approximate => SolveAccuracy::Stale,
             _ => SolveAccuracy::Relative(1e-9),
         };
-        self.linear_solve(ncols, how)?;
+        if self.mirror_face && ncols == 4 {
+            // Tilt columns: their right-hand sides are odd about the mid-plane, so are their
+            // solutions, and those solve the odd restriction of the Jacobian (`odd_solve`).
+            self.linear_solve(2, how)?;
+            self.odd_solve(2 * n, 2)?;
+        } else {
+            self.linear_solve(ncols, how)?;
+        }
         self.tangent[..ncols * n].copy_from_slice(&self.rhs[..ncols * n]);
         self.tangent_cols = ncols;
         self.tangent_state = Some(*_st);
@@ -1667,12 +1696,59 @@ impl FilmSolver {
             }
         }
         if self.mirror_face {
-            // Even responses to the position columns: no moment (ncols is 2 here, the solver
-            // leaves the half grid before tilt columns are asked for).
-            jac[2] = [0.0; 4];
-            jac[3] = [0.0; 4];
+            // The position responses are even, the tilt ones odd, z is odd: the moments'
+            // position derivatives and the forces' tilt derivatives vanish over the full width
+            // (the sums above over the lower half alone do not).
+            for r in 0..2 {
+                jac[r][2] = 0.0;
+                jac[r][3] = 0.0;
+                jac[2 + r][0] = 0.0;
+                jac[2 + r][1] = 0.0;
+            }
         }
         Ok(Sensitivities { jacobian: jac })
+    }
+
+    /// Mirror half: solves the odd (antisymmetric) restriction of the current Jacobian for
+    /// `ncols` right-hand sides at `self.rhs[offset..]`, in place, with a fresh factorization.
+    ///
+    /// For an odd perturbation x (x_{k'} = −x_k, k' the mirror row of k) the mid-plane face
+    /// flux t_mid·(x_k − x_{k'}) of a pressurised cell in the last row is 2·t_mid·x_k, where
+    /// the even system has 0 (the elastic face terms there vanish at a symmetric state, since
+    /// they carry p_k − p_{k'}): the odd matrix is the even one plus 2·t_mid on those diagonals.
+    fn odd_solve(&mut self, offset: usize, ncols: usize) -> Result<(), FilmError> {
+        let _t = Trace::new("odd_solve", self.u.len());
+        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
+        let n = nz * nc;
+        self.values_odd.clear();
+        self.values_odd.extend_from_slice(&self.values);
+        for j in 0..nc {
+            let c = j * nz + nz - 1;
+            if !self.is_supply[c] && self.u[c] >= 0.0 {
+                self.values_odd[self.pattern.slots[c][SELF]] += 2.0 * self.t_mid[j];
+            }
+        }
+        let a = SparseColMatRef::new(self.pattern.symbolic.as_ref(), &self.values_odd);
+        self.pattern
+            .lu_symbolic
+            .factorize_numeric_lu(
+                &mut self.lu_odd,
+                a,
+                Par::Seq,
+                MemStack::new(&mut self.mem),
+                Spec::<PartialPivLuParams, f64>::default(),
+            )
+            .map_err(|e| FilmError::Factorization(format!("{e:?}")))?;
+        self.factorizations += 1;
+        let lu =
+            faer::sparse::linalg::lu::LuRef::new_unchecked(&self.pattern.lu_symbolic, &self.lu_odd);
+        let rhs = MatMut::from_column_major_slice_mut(
+            &mut self.rhs[offset..offset + n * ncols],
+            n,
+            ncols,
+        );
+        lu.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut self.mem));
+        Ok(())
     }
 
     /// Writes −∂R/∂s (the flux residual's derivative at fixed u) for the first `ncols` journal
