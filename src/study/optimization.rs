@@ -1041,11 +1041,27 @@ fn report(
             .iter()
             .filter(|(_, c)| c.as_ref().is_ok_and(|c| c.feasible()))
             .count();
+        // The feasible confirmed designs that no other feasible confirmed one dominates at
+        // full numerics (friction down, worst film up).
+        let feasible_full: Vec<[f64; 2]> = o
+            .confirmed
+            .iter()
+            .filter_map(|(_, c)| c.as_ref().ok().filter(|c| c.feasible()))
+            .map(|c| [c.figures.friction_power_w, -c.figures.min_h_min_um])
+            .collect();
+        let non_dominated = feasible_full
+            .iter()
+            .filter(|a| {
+                !feasible_full
+                    .iter()
+                    .any(|b| crate::optimize::pareto::dominates(b, a.as_slice()))
+            })
+            .count();
         let mean = |f: &dyn Fn(&(f64, f64)) -> f64| {
             100.0 * ok.iter().map(f).sum::<f64>() / ok.len().max(1) as f64
         };
         r.push_str(&format!(
-            "\n## Confirmed at full numerics (`{}`)\n\n{} of {} front designs (spread along the front) confirmed, {} still feasible. Full numerics against exploration: friction {:+.1} % on average (range {:+.1} to {:+.1} %), worst film {:+.1} % on average.\n\n| design | friction W | worst h_min µm | feasible |\n|---|---|---|---|\n",
+            "\n## Confirmed at full numerics (`{}`)\n\n{} of {} front designs (spread along the front) confirmed, {} still feasible, {non_dominated} of those non-dominated among themselves at full numerics. Full numerics against exploration: friction {:+.1} % on average (range {:+.1} to {:+.1} %), worst film {:+.1} % on average.\n\n| design | friction W | worst h_min µm | feasible |\n|---|---|---|---|\n",
             o.fidelity.1,
             ok.len(),
             o.confirmed.len(),
