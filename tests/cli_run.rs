@@ -263,6 +263,74 @@ fn the_report_explains_the_reductions_and_compares_heat_balance_with_given_rises
 }
 
 #[test]
+fn the_paper_study_runs_one_condition_on_coarse_numerics() {
+    // The committed study file itself, one condition on the exploration grid: every table the
+    // issue names, with its columns, and the paper's qualitative findings at this condition.
+    let dir = tmp("paper");
+    let out = dir.join("out");
+    let study = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/studies/paper-15w40-vs-0w20.toml"
+    );
+    let o = Command::new(env!("CARGO_BIN_EXE_lubeopt"))
+        .args(["run", study, "--condition", "1900rpm", "--grid", "8x64"])
+        .args(["--step-deg", "8", "--max-cycles", "3", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let cond = read_csv(&out.join("conditions.csv"));
+    assert_eq!(cond.len(), 3);
+    for k in [
+        "speed_rpm",
+        "case",
+        "hydraulic_power_w",
+        "asperity_power_w",
+        "hydraulic_reduction_pct",
+        "asperity_ratio",
+        "time_share_pct",
+    ] {
+        assert!(cond[0].contains_key(k), "conditions.csv lacks {k}");
+    }
+    let by = |case: &str| cond.iter().find(|r| r["case"] == case).unwrap();
+    assert!(num(by("0w20_t"), "hydraulic_reduction_pct") > 0.0);
+    assert!(num(by("0w20_t"), "asperity_ratio") > 1.0);
+    let bearings = read_csv(&out.join("bearings.csv"));
+    assert_eq!(bearings.len(), 21);
+    let h = |case: &str, b: &str| {
+        bearings
+            .iter()
+            .find(|r| r["case"] == case && r["bearing"] == b)
+            .map(|r| num(r, "min_h_min_um"))
+            .unwrap()
+    };
+    for b in 1..=7 {
+        let b = b.to_string();
+        assert!(
+            h("0w20_t", &b) < h("15w40_t", &b),
+            "MB{b}: 0W20 film not thinner"
+        );
+        assert!(
+            h("0w20_tps", &b) >= h("0w20_t", &b),
+            "MB{b}: η(T,p,γ̇) below η(T)"
+        );
+    }
+    let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    assert!(
+        summary.contains("22.3"),
+        "the paper's 1900 rpm reduction:\n{summary}"
+    );
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    for s in [
+        "## Why the reductions are what they are",
+        "## Heat balance against the given rises",
+        "## What the model does not do",
+    ] {
+        assert!(report.contains(s), "report.md lacks {s}");
+    }
+}
+
+#[test]
 fn heat_balance_closes_the_energy_balance_of_every_bearing() {
     // [thermal] model = "heat_balance" on the run's own grid and step: the bearings.csv figures
     // are then those of the balance's last evaluation, and each bearing must satisfy
