@@ -242,6 +242,57 @@ impl FilmProblem {
             .any(|s| matches!(s.feature, SupplyFeature::MaxFilmLine))
     }
 
+    /// The θ-faces next to an axial groove, per face `j + ½` (between columns j and j + 1):
+    /// `Some((θ_eval, factor))` where one side is a groove column and the other is not.
+    ///
+    /// A groove holds its pressure up to its physical edge, but a feed cell's value sits at the
+    /// cell centre, so without a correction the edge snaps to the grid and moves by up to a cell
+    /// as the grid changes: a first-order error in where the film starts to build pressure,
+    /// which dominates when a groove lies in the loaded zone (BENCHMARKS.md, session 13). On
+    /// these faces the Poiseuille transmissibility therefore spans the distance d from the
+    /// land cell's centre to the edge, `factor = Δθ/d`, and the face's film is evaluated
+    /// half-way between them, at `θ_eval`, so that the flux is second-order accurate. The
+    /// Couette flux through the face takes the film at the same point; it leaves one cell and
+    /// enters the other, so the scheme stays conservative.
+    pub(crate) fn groove_edge_faces(&self) -> Vec<Option<(f64, f64)>> {
+        let nc = self.grid.n_circ;
+        let dth = 2.0 * PI / nc as f64;
+        let mut out = vec![None; nc];
+        // A land centre closer than this to the edge is, to the grid, on it.
+        let d_min = 1e-3 * dth;
+        for s in &self.supply {
+            let SupplyFeature::AxialGroove {
+                center_rad,
+                width_rad,
+            } = s.feature
+            else {
+                continue;
+            };
+            let cols = groove_columns(center_rad, width_rad, nc);
+            let in_groove = |j: usize| cols.contains(&j);
+            let (lo, hi) = (center_rad - 0.5 * width_rad, center_rad + 0.5 * width_rad);
+            for (j, face) in out.iter_mut().enumerate() {
+                let jp = (j + 1) % nc;
+                match (in_groove(j), in_groove(jp)) {
+                    (true, false) => {
+                        // Downstream edge: land cell j + 1.
+                        let land = jp as f64 * dth;
+                        let d = wrap_pi(land - hi).max(d_min);
+                        *face = Some((land - 0.5 * d, dth / d));
+                    }
+                    (false, true) => {
+                        // Upstream edge: land cell j.
+                        let land = j as f64 * dth;
+                        let d = wrap_pi(lo - land).max(d_min);
+                        *face = Some((land + 0.5 * d, dth / d));
+                    }
+                    _ => {}
+                }
+            }
+        }
+        out
+    }
+
     /// Marks the supply cells (index `j*n_axial + k`) and their reduced-pressure values, in the
     /// frame where the line of centres is +x when the feed follows the journal.
     pub(crate) fn supply_cells(&self) -> Vec<Option<f64>> {
@@ -263,10 +314,7 @@ impl FilmProblem {
                     center_rad,
                     width_rad,
                 } => {
-                    let j0 = col_of(center_rad);
-                    let half = ((0.5 * width_rad / dth).floor() as isize).max(0);
-                    for dj in -half..=half {
-                        let j = (j0 as isize + dj).rem_euclid(nc as isize) as usize;
+                    for j in groove_columns(center_rad, width_rad, nc) {
                         for k in 0..nz {
                             out[j * nz + k] = Some(p);
                         }
@@ -377,5 +425,29 @@ impl JournalState {
             tilt_x: c * self.tilt_x - s * self.tilt_y,
             tilt_y: s * self.tilt_x + c * self.tilt_y,
         }
+    }
+}
+
+/// Columns of an axial groove on `nc` cells centred at θ_j = j·Δθ: those whose centre lies
+/// inside the groove, or the nearest one when the groove is narrower than a cell.
+fn groove_columns(center_rad: f64, width_rad: f64, nc: usize) -> Vec<usize> {
+    let dth = 2.0 * PI / nc as f64;
+    let half = 0.5 * width_rad;
+    let mut cols: Vec<usize> = (0..nc)
+        .filter(|&j| wrap_pi(j as f64 * dth - center_rad).abs() <= half)
+        .collect();
+    if cols.is_empty() {
+        cols.push(((center_rad.rem_euclid(2.0 * PI) / dth).round() as usize) % nc);
+    }
+    cols
+}
+
+/// An angle wrapped into (−π, π].
+fn wrap_pi(x: f64) -> f64 {
+    let y = x.rem_euclid(2.0 * PI);
+    if y > PI {
+        y - 2.0 * PI
+    } else {
+        y
     }
 }

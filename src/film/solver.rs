@@ -178,6 +178,8 @@ pub struct FilmSolver {
     sin_c: Vec<f64>,
     cos_f: Vec<f64>,
     sin_f: Vec<f64>,
+    /// Per θ-face: Δθ over the distance its Poiseuille flux spans (1, or more at a groove edge).
+    th_face_factor: Vec<f64>,
     z_c: Vec<f64>,
     z_f: Vec<f64>,
     // per-position coefficients (dimensionless)
@@ -482,12 +484,13 @@ impl FilmSolver {
         let is_supply = cells.iter().map(Option::is_some).collect();
         let cos_c = (0..nc).map(|j| (j as f64 * d_theta).cos()).collect();
         let sin_c = (0..nc).map(|j| (j as f64 * d_theta).sin()).collect();
-        let cos_f = (0..nc)
-            .map(|j| ((j as f64 + 0.5) * d_theta).cos())
-            .collect();
-        let sin_f = (0..nc)
-            .map(|j| ((j as f64 + 0.5) * d_theta).sin())
-            .collect();
+        // θ-faces: film evaluated at the face centre, except next to a groove, where the
+        // transmissibility reaches to the groove's physical edge (`groove_edge_faces`).
+        let edges = problem.groove_edge_faces();
+        let face_theta = |j: usize| edges[j].map_or((j as f64 + 0.5) * d_theta, |e| e.0);
+        let cos_f = (0..nc).map(|j| face_theta(j).cos()).collect();
+        let sin_f = (0..nc).map(|j| face_theta(j).sin()).collect();
+        let th_face_factor = edges.iter().map(|e| e.map_or(1.0, |e| e.1)).collect();
         let z_c = (0..nz)
             .map(|k| -0.5 * g.length_m + (k as f64 + 0.5) * dz)
             .collect();
@@ -533,6 +536,7 @@ impl FilmSolver {
             sin_c,
             cos_f,
             sin_f,
+            th_face_factor,
             z_c,
             z_f,
             h_cell: vec![0.0; n],
@@ -909,6 +913,7 @@ impl FilmSolver {
         for j in 0..nc {
             let (cc, sc) = (self.cos_c[j], self.sin_c[j]);
             let (cf, sf) = (self.cos_f[j], self.sin_f[j]);
+            let t_scale = self.th_face_factor[j] * d_zeta / d_theta;
             let jp = (j + 1) % nc;
             for k in 0..nz {
                 let idx = j * nz + k;
@@ -927,9 +932,9 @@ impl FilmSolver {
                 let dface = delta.map_or(0.0, |d| 0.5 * (d[idx] + d[jp * nz + k]));
                 let hf = gap(cf, sf, z) + dface;
                 let cf = table.eval(hf);
-                self.t_th[idx] = cf.kx * d_zeta / d_theta;
+                self.t_th[idx] = cf.kx * t_scale;
                 self.a_th[idx] = s_speed * d_zeta * cf.hc;
-                self.dt_th[idx] = cf.dkx * d_zeta / d_theta;
+                self.dt_th[idx] = cf.dkx * t_scale;
                 self.da_th[idx] = s_speed * d_zeta * cf.dhc;
             }
             for kf in 0..=nz {
