@@ -190,19 +190,22 @@ pub fn canonical_design(x: &[f64]) -> Vec<f64> {
 /// Stable key of a design and fidelity: 16 hex digits of FNV-1a-64 over the little-endian bit
 /// patterns of [`canonical_design`]`(x)`, a 0xff separator and the fidelity label's bytes.
 pub fn design_id(x: &[f64], fidelity: &str) -> String {
+    let mut bytes: Vec<u8> = canonical_design(x)
+        .into_iter()
+        .flat_map(|v| v.to_bits().to_le_bytes())
+        .collect();
+    bytes.push(0xff);
+    bytes.extend_from_slice(fidelity.as_bytes());
+    format!("{:016x}", fnv1a64(&bytes))
+}
+
+/// FNV-1a 64-bit hash of a byte string (stable across platforms and releases).
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
     const OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
     const PRIME: u64 = 0x0000_0100_0000_01b3;
-    let mut h = OFFSET;
-    let mut eat = |b: u8| {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(PRIME);
-    };
-    for v in canonical_design(x) {
-        v.to_bits().to_le_bytes().into_iter().for_each(&mut eat);
-    }
-    eat(0xff);
-    fidelity.bytes().for_each(&mut eat);
-    format!("{h:016x}")
+    bytes
+        .iter()
+        .fold(OFFSET, |h, &b| (h ^ u64::from(b)).wrapping_mul(PRIME))
 }
 
 fn normalise(mut e: Evaluation) -> Evaluation {

@@ -547,11 +547,12 @@ impl OptimizeSpec {
     /// Fidelity label of the confirmation rows.
     pub fn confirm_fidelity(&self, study: &Study) -> String {
         format!(
-            "{}@{}deg",
+            "{}@{}deg #{}",
             self.confirm_grid
                 .clone()
                 .unwrap_or_else(|| study.numerics.grid.clone()),
-            self.confirm_settings(study).step_deg
+            self.confirm_settings(study).step_deg,
+            study.model_key(self)
         )
     }
 
@@ -565,9 +566,15 @@ impl OptimizeSpec {
         }
     }
 
-    /// Fidelity label of the archive.
-    pub fn fidelity(&self) -> String {
-        format!("{}@{}deg", self.grid, self.step_deg)
+    /// Fidelity label of the archive: grid, crank-angle step and the study's
+    /// [`Study::model_key`] for this space (`8x64@8deg #1a2b3c4d`).
+    pub fn fidelity(&self, study: &Study) -> String {
+        format!(
+            "{}@{}deg #{}",
+            self.grid,
+            self.step_deg,
+            study.model_key(self)
+        )
     }
 }
 

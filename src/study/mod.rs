@@ -336,7 +336,65 @@ pub fn default_optimization_study() -> String {
         + include_str!("../../studies/default-optimize.toml")
 }
 
+/// Revision of the simulation model. Raise it with every change to lubeopt that alters what a
+/// simulation returns for the same study file (a physics or numerics fix), so that evaluation
+/// archives written before the change are not resumed as if they were current.
+/// 1: up to session 12; 2: feed-groove edges at their physical position (session 13).
+pub const MODEL_REVISION: u32 = 2;
+
+/// What decides one evaluation besides the design and the grid and step: hashed by
+/// [`Study::model_key`].
+#[derive(Serialize)]
+struct ModelKey<'a> {
+    revision: u32,
+    engine: &'a EngineSpec,
+    main_bearings: &'a BearingSpec,
+    cases: &'a [OilCase],
+    numerics: &'a Numerics,
+    conditions: &'a [Condition],
+    thermal: &'a thermal::ThermalSpec,
+    crankshaft: &'a shaft::CrankshaftSpec,
+    case: &'a str,
+    variables: &'a [design::VariableSpec],
+    limits: [Option<f64>; 4],
+    cycles: [Option<usize>; 2],
+}
+
 impl Study {
+    /// Key of everything that decides what a design's evaluation returns in the design space
+    /// `space`, besides the design itself and the grid and crank-angle step: the model
+    /// revision, the engine, bearings, oil cases, numerics, conditions, thermal model and
+    /// crankshaft, and the space's oil case, variables (grade choices, fixed values), limits
+    /// and cycle counts. Eight hex digits of FNV-1a over their JSON. Archive fidelity labels
+    /// carry it, so a re-run after any of these changed (or after an update of lubeopt that
+    /// changes its answers) simulates afresh instead of resuming rows that no longer hold; the
+    /// old rows stay in the file. A measured pressure trace is keyed by its path, not its
+    /// content.
+    pub fn model_key(&self, space: &design::OptimizeSpec) -> String {
+        let key = ModelKey {
+            revision: MODEL_REVISION,
+            engine: &self.engine,
+            main_bearings: &self.main_bearings,
+            cases: &self.cases,
+            numerics: &self.numerics,
+            conditions: &self.conditions,
+            thermal: &self.thermal,
+            crankshaft: &self.crankshaft,
+            case: &space.case,
+            variables: &space.variables,
+            limits: [
+                Some(space.min_h_min_um),
+                Some(space.max_p_max_mpa),
+                space.max_asperity_energy_kj_per_h,
+                space.min_film_ratio,
+            ],
+            cycles: [Some(space.max_cycles), space.confirm_max_cycles],
+        };
+        let json = serde_json::to_string(&key).expect("study data serialize");
+        let h = crate::optimize::archive::fnv1a64(json.as_bytes());
+        format!("{:08x}", h >> 32)
+    }
+
     /// Reads and checks a study file.
     pub fn load(path: &Path) -> Result<Self, StudyError> {
         let text = std::fs::read_to_string(path).map_err(|e| StudyError::Io {
@@ -989,5 +1047,45 @@ mod tests {
         assert!((p6.geometry.clearance_m - 60e-6).abs() < 1e-15);
         assert!((p5.geometry.clearance_m - 40e-6).abs() < 1e-15);
         assert!((p5.roughness.sigma_m() - 0.5e-6).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_model_key_follows_what_decides_an_evaluation_and_nothing_else() {
+        let text = default_optimization_study();
+        let key = |t: &str| {
+            let s = Study::parse(t, Path::new("default")).unwrap();
+            s.model_key(s.optimize.as_ref().unwrap())
+        };
+        let base = key(&text);
+        assert_eq!(base.len(), 8);
+        assert_eq!(base, key(&text), "deterministic");
+        // Search settings and confirmation count decide which designs run, not their figures.
+        let renamed = text
+            .replace("population = 24", "population = 10")
+            .replace("generations = 3", "generations = 1")
+            .replace("confirm = 24", "confirm = 2");
+        assert_ne!(renamed, text, "the replacements apply");
+        assert_eq!(key(&renamed), base);
+        // Engine data, a condition, the bearings, a limit, a grade list: new key.
+        for (from, to) in [
+            ("clearance_um = 55.0", "clearance_um = 56.0"),
+            ("peak_pressure_mpa = 25.0", "peak_pressure_mpa = 24.0"),
+            (
+                "supply_groove_width_deg = 5.0",
+                "supply_groove_width_deg = 6.0",
+            ),
+            ("\"0W-16\", ", ""),
+        ] {
+            let changed = text.replacen(from, to, 1);
+            assert_ne!(changed, text, "{from} is in the default study");
+            assert_ne!(key(&changed), base, "{from} -> {to} keeps the key");
+        }
+        let limit = {
+            let mut s = Study::parse(&text, Path::new("default")).unwrap();
+            let mut o = s.optimize.take().unwrap();
+            o.min_h_min_um += 0.1;
+            s.model_key(&o)
+        };
+        assert_ne!(limit, base);
     }
 }

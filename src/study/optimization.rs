@@ -221,7 +221,7 @@ pub fn optimize(
     let (archive, warnings) = Archive::open(out.join("evaluations.csv"), layout)?;
     let warnings: Vec<String> = warnings.iter().map(|w| w.to_string()).collect();
     let resumed = archive.len();
-    let explore_fid = spec.fidelity();
+    let explore_fid = spec.fidelity(study);
     let full_fid = spec.confirm_fidelity(study);
     let saved = load_figures(&out.join(FIGURES_FILE));
     let preload = |p: &StudyProblem<'_>, fid: &str| {

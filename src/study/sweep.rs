@@ -452,6 +452,8 @@ pub struct SweepPlan {
     /// The designs, one value per variable of `space` (units of the variable names), in the
     /// order of the design of experiments.
     pub designs: Vec<Vec<f64>>,
+    /// The study's [`Study::model_key`] for `space`.
+    pub model_key: String,
 }
 
 /// The plan of a study's `[sweep]` (`seed` overrides the Latin hypercube's seed).
@@ -524,6 +526,7 @@ pub fn plan(study: &Study, seed: Option<u64>) -> Result<SweepPlan, StudyError> {
         })
         .collect();
     Ok(SweepPlan {
+        model_key: study.model_key(&space),
         space,
         swept,
         map,
@@ -533,13 +536,15 @@ pub fn plan(study: &Study, seed: Option<u64>) -> Result<SweepPlan, StudyError> {
 }
 
 impl SweepPlan {
-    /// Fidelity label of the archive rows: grid, step, cycles and oil case.
+    /// Fidelity label of the archive rows: grid, step, cycles, oil case and model key.
     pub fn fidelity(&self) -> String {
         format!(
-            "{}/{}cyc/{}",
-            self.space.fidelity(),
+            "{}@{}deg/{}cyc/{} #{}",
+            self.space.grid,
+            self.space.step_deg,
             self.space.max_cycles,
-            self.space.case
+            self.space.case,
+            self.model_key
         )
     }
 
