@@ -323,3 +323,38 @@ fn bad_shard_and_bad_sweep_fields_exit_2_naming_the_field() {
         "old"
     );
 }
+
+#[test]
+fn the_feed_groove_position_is_a_design_variable() {
+    // The default engine's end bearings meet their groove (90°, towards the cylinders) under
+    // the upward load near 400° at 1900 rpm, and it costs them most of their film
+    // (BENCHMARKS.md, session 13). Swept: the groove at 0° and at 90°, clearance and
+    // roughness at their midpoints.
+    let dir = tmp("groove");
+    let text =
+        study_text("method = \"full_factorial\"\nlevels = 2\nvariables = [\"groove_center_deg\"]")
+            .replace(
+            "[[optimize.variable]]\nname = \"clearance_um\"",
+            "[[optimize.variable]]\nname = \"groove_center_deg\"\nlower = 0.0\nupper = 90.0\n\n\
+             [[optimize.variable]]\nname = \"clearance_um\"",
+        );
+    let study = dir.join("groove.toml");
+    std::fs::write(&study, text).unwrap();
+    let out = dir.join("out");
+    sweep(&study, &out, &[]);
+    let rows = read_csv(&out.join("sweep.csv"));
+    let groove: Vec<f64> = rows.iter().map(|r| num(r, "groove_center_deg")).collect();
+    assert_eq!(groove, [0.0, 90.0]);
+    let h: Vec<f64> = rows.iter().map(|r| num(r, "min_h_min_um")).collect();
+    // Measured (8x64, 8° steps, 15w40_t): 2.64 µm with the groove at 0° against 2.29 µm at
+    // 90°, where MB1 is critical; the worst film over all bearings gains less than MB1's
+    // (6.1 against 1.7 µm on its own, session 13). Required: a clearly thicker worst film.
+    assert!(
+        h[0] > 1.08 * h[1],
+        "groove at 0°: {} µm, at 90°: {} µm",
+        h[0],
+        h[1]
+    );
+    let svg = std::fs::read_to_string(out.join("sweep_maps.svg")).unwrap();
+    assert!(svg.contains("groove_center (°)"), "axis label");
+}

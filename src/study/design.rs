@@ -44,11 +44,16 @@ pub enum Quantity {
     HthsAboveGradeMin,
     /// `alpha_per_gpa`: Barus pressure–viscosity coefficient, 1/GPa.
     Alpha,
+    /// `groove_center_deg`: centre of every main bearing's axial feed groove, degrees in the
+    /// bearing frame (90° = towards the cylinders).
+    GrooveCenter,
+    /// `groove_width_deg`: angular width of every main bearing's axial feed groove, degrees.
+    GrooveWidth,
 }
 
 /// The variable names a study file may use (besides `clearance_mb<N>_um`), with the range
 /// their bounds must lie in.
-const QUANTITIES: [(&str, Quantity, f64, f64); 11] = [
+const QUANTITIES: [(&str, Quantity, f64, f64); 13] = [
     ("clearance_um", Quantity::Clearance, 5.0, 500.0),
     ("roughness_um", Quantity::Roughness, 0.0, 5.0),
     ("journal_rq_um", Quantity::JournalRq, 0.0, 5.0),
@@ -70,6 +75,8 @@ const QUANTITIES: [(&str, Quantity, f64, f64); 11] = [
         3.0,
     ),
     ("alpha_per_gpa", Quantity::Alpha, 3.0, 40.0),
+    ("groove_center_deg", Quantity::GrooveCenter, -360.0, 360.0),
+    ("groove_width_deg", Quantity::GrooveWidth, 0.1, 179.0),
 ];
 
 impl Quantity {
@@ -804,6 +811,8 @@ impl<'a> StudyProblem<'a> {
                 Quantity::Roughness => d.sigma_m = Some(val * 1e-6),
                 Quantity::JournalRq => d.journal_rq_m = Some(val * 1e-6),
                 Quantity::ShellRq => d.shell_rq_m = Some(val * 1e-6),
+                Quantity::GrooveCenter => d.groove_center_deg = Some(val),
+                Quantity::GrooveWidth => d.groove_width_deg = Some(val),
                 _ => {}
             }
         }

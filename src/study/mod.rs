@@ -324,6 +324,11 @@ pub struct DesignOverrides {
     pub shell_rq_m: Option<f64>,
     /// An oil replacing the case's (e.g. fitted from grade parameters).
     pub oil: Option<Oil>,
+    /// Centre of every main bearing's axial feed groove, degrees in the bearing frame (θ from
+    /// +x towards +y, 90° = towards the cylinders).
+    pub groove_center_deg: Option<f64>,
+    /// Angular width of every main bearing's axial feed groove, degrees.
+    pub groove_width_deg: Option<f64>,
 }
 
 /// The default engine study, embedded (studies/default-engine.toml).
@@ -884,8 +889,14 @@ impl Study {
             grid,
             supply: vec![Supply {
                 feature: SupplyFeature::AxialGroove {
-                    center_rad: b.supply_groove_center_deg.to_radians(),
-                    width_rad: b.supply_groove_width_deg.to_radians(),
+                    center_rad: design
+                        .groove_center_deg
+                        .unwrap_or(b.supply_groove_center_deg)
+                        .to_radians(),
+                    width_rad: design
+                        .groove_width_deg
+                        .unwrap_or(b.supply_groove_width_deg)
+                        .to_radians(),
                 },
                 pressure_pa: condition.supply_pressure_bar * 1e5,
             }],

@@ -443,7 +443,7 @@ pub fn write_report(
 - {}; counterweights are neglected.\n\
 - One lumped film temperature per bearing and condition (no temperature field); Barus pressure–viscosity is held constant above {:.0} MPa.\n\
 - Asperity contact: Greenwood–Tripp with the study's roughness; no wear or running-in of the surfaces.\n\
-- Uniform grids: where a feed groove lies in a bearing's loaded zone (the default engine's end bearings under their upward load near 400°), the film next to the groove edge needs far finer circumferential cells than 12 × 120 or 24 × 240. A film found there is optimistic; see BENCHMARKS.md, session 12, for a bearing whose 12 × 120 film of 2.0 µm converges near 1.2 µm.\n\n\
+- Uniform grids: where a feed groove lies in a bearing's loaded zone (the default engine's end bearings under their upward load near 400°, while the journal whirls at about half its speed), the squeeze-carried film next to the groove converges slowly with the circumferential cells: for one such bearing 1.67, 1.55, 1.41, 1.30 µm on 120 to 960 cells (BENCHMARKS.md, session 13). A film found there is optimistic; the same bearing with its groove out of the loaded zone runs at 6.1 µm on every grid.\n\n\
 Plots (SVG, and PNG of the same name): `friction.svg` and `asperity_friction.svg` (paper Fig. 11), `h_min_by_bearing.svg` (Fig. 12), `contact_ratio.svg` (Fig. 13). Tables: `conditions.csv`, `bearings.csv`, `endurance.csv`, `summary.csv`.",
         match study.numerics.load_model {
             super::LoadModel::Determinate => "Loads are statically determinate (each throw's force split between its two neighbouring main bearings) and the journals stay aligned: no crankshaft bending, no tilt or moment balance (`numerics.load_model = \"coupled\"` adds them).",

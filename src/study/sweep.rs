@@ -1123,9 +1123,12 @@ fn short(v: f64) -> String {
 
 /// Axis label of a variable: `clearance_um` → `clearance (µm)`.
 fn axis_label(name: &str) -> String {
-    match name.strip_suffix("_um") {
-        Some(base) => format!("{base} (µm)"),
-        None => name.to_string(),
+    if let Some(base) = name.strip_suffix("_um") {
+        format!("{base} (µm)")
+    } else if let Some(base) = name.strip_suffix("_deg") {
+        format!("{base} (°)")
+    } else {
+        name.to_string()
     }
 }
 
