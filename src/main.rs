@@ -1256,6 +1256,9 @@ fn optimize_study(a: &OptimizeArgs) -> Result<()> {
         Stage::Confirm { planned } => {
             bar.set_message(format!("confirming {planned} designs at full numerics"));
         }
+        Stage::Check { fidelity } => {
+            bar.set_message(format!("checking the recommendation on {fidelity}"));
+        }
     };
     let (outcome, warnings) = pool
         .install(|| optimize(&study, &spec, &out, &options, &progress))

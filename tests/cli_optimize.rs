@@ -235,3 +235,58 @@ upper = 0.5
     assert!(out.join("friction_vs_kv100_grade_fraction.svg").is_file());
     assert!(out.join("h_min_margin_by_bearing.svg").is_file());
 }
+
+#[test]
+fn the_recommendation_is_checked_on_a_finer_grid_when_asked() {
+    let dir = tmp("check");
+    let file = dir.join("tiny.toml");
+    let text = study().replace(
+        "refine_iterations = 3",
+        "refine_iterations = 0\nconfirm = 2\nconfirm_grid = \"8x64\"\nconfirm_step_deg = 8.0\n\
+         check_grid = \"12x96\"",
+    );
+    std::fs::write(&file, text).unwrap();
+    let out = dir.join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_lubeopt"))
+        .args(["optimize", file.to_str().unwrap(), "--max-evaluations", "4"])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let evals = rows(&out.join("evaluations.csv"));
+    let checks: Vec<&HashMap<String, String>> = evals
+        .iter()
+        .filter(|r| r["fidelity"].starts_with("12x96@8deg #"))
+        .collect();
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    if !report.contains("**Recommended, feasible at full numerics") {
+        // No confirmed design is feasible: nothing to check.
+        assert!(checks.is_empty(), "{report}");
+        return;
+    }
+    // The recommendation first; more only while a check is infeasible.
+    assert!(
+        (1..=3).contains(&checks.len()),
+        "archived checks: {evals:?}"
+    );
+    let line = report
+        .lines()
+        .find(|l| l.starts_with("**Checked on a finer grid (`12x96@8deg #"))
+        .unwrap_or_else(|| panic!("no check paragraph:\n{report}"));
+    // The report quotes the archived check: its worst film is the archive's (sign flipped
+    // in the objective column).
+    let h: f64 = -checks[0]["neg_min_h_min_um"].parse::<f64>().unwrap();
+    assert!(
+        line.contains(&format!("worst film {h:.3} µm")),
+        "{line} vs {h}"
+    );
+    // And the check is of the recommended design: the confirmed row with the same variables.
+    let same = evals.iter().any(|r| {
+        r["fidelity"].starts_with("8x64@8deg #")
+            && r["clearance_um"] == checks[0]["clearance_um"]
+            && r["roughness_um"] == checks[0]["roughness_um"]
+    });
+    assert!(same, "the checked design was not confirmed");
+    assert!(report.contains("| MB7 |"), "per-bearing table");
+}

@@ -209,6 +209,11 @@ pub struct OptimizeSpec {
     /// Confirmation cycles per bearing (default: the study's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub confirm_max_cycles: Option<usize>,
+    /// Grid of a last check of the recommendation (e.g. `"24x240"`): the lowest-friction design
+    /// confirmed feasible is simulated once more on it, at the confirmation step and cycles,
+    /// and the report says how its figures move. Absent: no check.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub check_grid: Option<String>,
 }
 
 /// The local refinement method of `lubeopt optimize`.
@@ -518,6 +523,9 @@ impl OptimizeSpec {
         ] {
             parse_grid(&grid)
                 .map_err(|a| inv(format!("optimize.{prefix}grid"), grid.clone(), &a))?;
+            if let Some(g) = &self.check_grid {
+                parse_grid(g).map_err(|a| inv("optimize.check_grid".into(), g.clone(), &a))?;
+            }
             if !(step > 0.0 && step <= 10.0 && ((720.0 / step).round() * step - 720.0).abs() < 1e-9)
             {
                 return Err(inv(
@@ -549,6 +557,18 @@ impl OptimizeSpec {
             max_cycles: self.confirm_max_cycles.unwrap_or(full.max_cycles),
             periodicity: full.periodicity,
         }
+    }
+
+    /// Run settings and fidelity label of the recommendation's check, when `check_grid` is set:
+    /// the confirmation settings on that grid.
+    pub fn check(&self, study: &Study) -> Option<(RunSettings, String)> {
+        let g = self.check_grid.as_deref()?;
+        let settings = RunSettings {
+            grid: parse_grid(g).expect("validated"),
+            ..self.confirm_settings(study)
+        };
+        let label = format!("{g}@{}deg #{}", settings.step_deg, study.model_key(self));
+        Some((settings, label))
     }
 
     /// Fidelity label of the confirmation rows.

@@ -76,6 +76,11 @@ pub enum Stage {
         /// Planned.
         planned: usize,
     },
+    /// The recommendation simulated once more on the `check_grid`.
+    Check {
+        /// Fidelity label of the check.
+        fidelity: String,
+    },
 }
 
 /// A design with its figures at one fidelity.
@@ -149,6 +154,10 @@ pub struct OptimizationOutcome {
     pub confirmed: Vec<(usize, Result<DesignResult, String>)>,
     /// Every design confirmed at the full-numerics fidelity so far (earlier runs included).
     pub confirmed_all: Vec<DesignResult>,
+    /// With a `check_grid`: the recommendation (the lowest-friction design of `confirmed_all`
+    /// that is feasible) and its figures on that grid, then, while a check is infeasible, the
+    /// next candidates (at most [`MAX_CHECKS`] in all); a failed check carries its reason.
+    pub check: Vec<(DesignResult, Result<DesignResult, String>)>,
     /// Lowest-friction feasible design per grade choice (one entry when there is no grade
     /// variable), at the exploration fidelity.
     pub per_grade: Vec<(String, Option<DesignResult>)>,
@@ -173,6 +182,9 @@ pub struct OptimizationOutcome {
     /// Seed of the search.
     pub seed: u64,
 }
+
+/// Most designs simulated on the `check_grid` in one run.
+pub const MAX_CHECKS: usize = 3;
 
 /// File beside the archive keeping each simulated design's detailed figures, so that a resumed
 /// run reports them without simulating again.
@@ -415,12 +427,75 @@ pub fn optimize(
                 figures,
             }),
     );
+
+    // The recommendation once more on the check grid (archived like every evaluation).
+    // The recommendation once more on the check grid (archived like every evaluation). When
+    // it fails there, the next candidate is the lowest-friction confirmed design whose film
+    // exceeds the limit by the film the check took off, scaled: a deterministic sequence, so
+    // a re-run finds every check in the archive.
+    let (check, calls_check, archive) = match (spec.check(study), recommendation(&confirmed_all)) {
+        (Some((settings, check_fid)), Some(_)) => {
+            let chk = StudyProblem::new(study, spec, settings);
+            preload(&chk, &check_fid);
+            let archived_chk = Archived::new(chk, archive, check_fid.clone())?;
+            let mut candidates: Vec<&DesignResult> =
+                confirmed_all.iter().filter(|c| c.feasible()).collect();
+            candidates.sort_by(|a, b| {
+                a.figures
+                    .friction_power_w
+                    .total_cmp(&b.figures.friction_power_w)
+            });
+            let mut checks: Vec<(DesignResult, Result<DesignResult, String>)> = Vec::new();
+            let mut needed_um = spec.min_h_min_um;
+            while checks.len() < MAX_CHECKS {
+                let Some(&rec) = candidates.iter().find(|c| {
+                    c.figures.min_h_min_um >= needed_um && !checks.iter().any(|k| k.0.x == c.x)
+                }) else {
+                    break;
+                };
+                progress(Stage::Check {
+                    fidelity: check_fid.clone(),
+                });
+                let e = archived_chk.evaluate(&rec.x);
+                let r = match e.status {
+                    crate::optimize::Status::Failed(reason) => Err(reason),
+                    crate::optimize::Status::Ok => details(&archived_chk, &rec.x),
+                };
+                let next = match &r {
+                    Ok(c) if c.feasible() => None,
+                    Ok(c) if c.figures.min_h_min_um < spec.min_h_min_um => {
+                        Some(spec.min_h_min_um * rec.figures.min_h_min_um / c.figures.min_h_min_um)
+                    }
+                    // Infeasible by another limit, or failed: the next design up the front.
+                    _ => Some(needed_um.max(rec.figures.min_h_min_um) * (1.0 + 1e-9)),
+                };
+                checks.push((rec.clone(), r));
+                match next {
+                    Some(h) => needed_um = needed_um.max(h),
+                    None => break,
+                }
+            }
+            let calls = archived_chk.calls();
+            let (chk, archive) = archived_chk.into_parts()?;
+            figures_out.extend(
+                chk.all_details()
+                    .into_iter()
+                    .map(|(x, figures)| FiguresLine {
+                        fidelity: check_fid.clone(),
+                        x,
+                        figures,
+                    }),
+            );
+            (checks, calls, archive)
+        }
+        _ => (Vec::new(), 0, archive),
+    };
     write_figures(&out.join(FIGURES_FILE), &figures_out)?;
     let simulator_s = archive
         .records()
         .iter()
         .rev()
-        .take(calls_explore + calls_full)
+        .take(calls_explore + calls_full + calls_check)
         .map(|r| r.evaluation.wall_s)
         .sum::<f64>()
         + 0.0; // an empty sum is −0.0
@@ -433,8 +508,9 @@ pub fn optimize(
             sensitivities,
             refinement,
             confirmed_all,
+            check,
             explored: explored_points(&archive),
-            simulations: calls_explore + calls_full,
+            simulations: calls_explore + calls_full + calls_check,
             resumed,
             wall_s: start.elapsed().as_secs_f64(),
             simulator_s,
@@ -443,6 +519,72 @@ pub fn optimize(
         },
         warnings,
     ))
+}
+
+/// The report's paragraph and table on the recommendation's check on a finer grid.
+fn check_text(
+    (rec, check): &(DesignResult, Result<DesignResult, String>),
+    design_label: &str,
+) -> String {
+    let c = match check {
+        Ok(c) => c,
+        Err(e) => {
+            return format!(
+                "**Its check on a finer grid failed** ({design_label}): {e}. It is unproven beyond `{}`.\n\n",
+                rec.fidelity
+            )
+        }
+    };
+    let (a, b) = (&rec.figures, &c.figures);
+    let pct = |x: f64, y: f64| 100.0 * (y / x - 1.0);
+    let verdict = if c.feasible() {
+        "it stays feasible".to_string()
+    } else {
+        format!(
+            "**infeasible on the finer grid** (h_min margin {:.3} µm, p_max margin {:.1} MPa): its margin at `{}` is an artefact of that grid",
+            c.margins[0], c.margins[1], rec.fidelity
+        )
+    };
+    let mut t = format!(
+        "**Checked on a finer grid (`{}`):** {} — {:.1} W ({:+.1} %), worst film {:.3} µm at MB{} in `{}` ({:+.1} %, margin {:.3} µm), p_max {:.1} MPa: {verdict}.\n\n\
+         | bearing | worst h_min µm, `{}` | `{}` | change % |\n|---|---|---|---|\n",
+        c.fidelity,
+        design_label,
+        b.friction_power_w,
+        pct(a.friction_power_w, b.friction_power_w),
+        b.min_h_min_um,
+        b.critical_bearing,
+        b.critical_condition,
+        pct(a.min_h_min_um, b.min_h_min_um),
+        c.margins[0],
+        b.max_p_max_mpa,
+        rec.fidelity,
+        c.fidelity
+    );
+    for (i, (x, y)) in a
+        .bearing_h_min_um
+        .iter()
+        .zip(&b.bearing_h_min_um)
+        .enumerate()
+    {
+        t.push_str(&format!(
+            "| MB{} | {x:.3} | {y:.3} | {:+.1} |\n",
+            i + 1,
+            pct(*x, *y)
+        ));
+    }
+    t.push('\n');
+    t
+}
+
+/// What a designer should take: the lowest-friction design that full numerics confirm as
+/// feasible.
+fn recommendation(confirmed: &[DesignResult]) -> Option<&DesignResult> {
+    confirmed.iter().filter(|c| c.feasible()).min_by(|a, b| {
+        a.figures
+            .friction_power_w
+            .total_cmp(&b.figures.friction_power_w)
+    })
 }
 
 fn archived_problem<'p, 'a>(a: &'p Archived<StudyProblem<'a>>) -> &'p StudyProblem<'a> {
@@ -891,14 +1033,7 @@ fn report(
                     Err(e) => r.push_str(&format!("Its confirmation at full numerics failed: {e}.\n\n")),
                 }
             }
-            // What a designer should take: the lowest-friction design that full numerics
-            // confirm as feasible.
-            let sure = o
-                .confirmed_all
-                .iter()
-                .filter(|c| c.feasible())
-                .min_by(|a, b| a.figures.friction_power_w.total_cmp(&b.figures.friction_power_w));
-            match sure {
+            match recommendation(&o.confirmed_all) {
                 Some(c) => r.push_str(&format!(
                     "**Recommended, feasible at full numerics (`{}`):** {} — {:.1} W, worst film {:.3} µm at MB{} in `{}` (margin {:.3} µm), p_max {:.1} MPa.\n\n",
                     o.fidelity.1,
@@ -912,6 +1047,33 @@ fn report(
                 )),
                 None if !o.confirmed_all.is_empty() => r.push_str("**No confirmed design is feasible at full numerics**: the exploration grid over-predicts the film near the limit; confirm more designs (`--confirm N`) or raise `min_h_min_um` for the search.\n\n"),
                 None => {}
+            }
+            for check in &o.check {
+                r.push_str(&check_text(check, &design_text(problem, spec, &check.0.x)));
+            }
+            if let Some((first, _)) = o.check.first() {
+                let held = o
+                    .check
+                    .iter()
+                    .find_map(|(_, c)| c.as_ref().ok().filter(|c| c.feasible()));
+                match held {
+                    Some(c) if c.x == first.x => {}
+                    Some(c) => r.push_str(&format!(
+                        "**Recommended, feasible on the check grid too (`{}`):** {} — {:.1} W, worst film {:.3} µm at MB{} in `{}` (margin {:.3} µm), p_max {:.1} MPa.\n\n",
+                        c.fidelity,
+                        design_text(problem, spec, &c.x),
+                        c.figures.friction_power_w,
+                        c.figures.min_h_min_um,
+                        c.figures.critical_bearing,
+                        c.figures.critical_condition,
+                        c.margins[0],
+                        c.figures.max_p_max_mpa
+                    )),
+                    None => r.push_str(&format!(
+                        "**No checked design is feasible on the check grid** ({} checked): take the confirmed design with the most film, raise `min_h_min_um`, or confirm on the finer grid.\n\n",
+                        o.check.len()
+                    )),
+                }
             }
             r.push_str("Worst film per main bearing (over all conditions) of this design:\n\n| bearing | worst h_min µm | margin µm | condition |\n|---|---|---|---|\n");
             for (i, (h, c)) in f.bearing_h_min_um.iter().zip(&f.bearing_condition).enumerate() {
@@ -1102,7 +1264,7 @@ fn report(
         }
     }
     r.push_str(&format!("\nPlots: {}. Tables: `pareto.csv` (front, then confirmed rows), `evaluations.csv` (every evaluation, the archive a re-run resumes from).\n", plots.iter().map(|p| format!("`{p}`")).collect::<Vec<_>>().join(", ")));
-    r.push_str(&format!("\n## Limits of this study\n\n- The search runs on a coarse grid and crank-angle step; the confirmed rows show how far full numerics move the figures.\n- {}\n- Film isothermal per bearing and condition (the study's `[thermal]` model).\n- A `grade` choice takes the database's representative oil of that grade (typical data, not a product); continuous oil variables refit the Vogel law through KV40, KV100 and HTHS, with the parameters that are not variables following KV100 in the base oil's proportions.\n- Sensitivities are finite differences of coarse-grid figures over ±10 % of each span: they show direction and size, not exact slopes.\n- Uniform grids: where a feed groove lies in a bearing's loaded zone (the default engine's end bearings near 400°), the film next to the groove converges slowly with the circumferential cells (one such bearing: 1.67 µm on 120 cells, 1.30 µm on 960; BENCHMARKS.md, session 13). A critical film there is optimistic, so check the recommended design's margin on a finer grid before acting on it; moving the groove out of the loaded zone is the design answer (6.1 µm for the same bearing).\n",
+    r.push_str(&format!("\n## Limits of this study\n\n- The search runs on a coarse grid and crank-angle step; the confirmed rows show how far full numerics move the figures.\n- {}\n- Film isothermal per bearing and condition (the study's `[thermal]` model).\n- A `grade` choice takes the database's representative oil of that grade (typical data, not a product); continuous oil variables refit the Vogel law through KV40, KV100 and HTHS, with the parameters that are not variables following KV100 in the base oil's proportions.\n- Sensitivities are finite differences of coarse-grid figures over ±10 % of each span: they show direction and size, not exact slopes.\n- Uniform grids: where a feed groove lies in a bearing's loaded zone (the default engine's end bearings near 400°), the film next to the groove converges slowly with the circumferential cells (one such bearing: 1.67 µm on 120 cells, 1.30 µm on 960; BENCHMARKS.md, session 13). A critical film there is optimistic: `check_grid` re-simulates the recommendation on a finer grid (its section above), and even 24 × 240 still over-predicts such a film by about 10 % against 960 cells around; the groove position (`groove_center_deg`) is the design answer (6.1 µm for the same bearing with its groove out of the loaded zone).\n",
         match study.numerics.load_model {
             super::LoadModel::Determinate => "Main-bearing loads are statically determinate (each throw's force split between its two bearings; no crankshaft flexibility), journals aligned (no tilt), the housing rigid, counterweights neglected.",
             super::LoadModel::Coupled => "Main-bearing loads come from the flexible crankshaft (an equivalent Timoshenko beam, Craig–Bampton reduced) on the seven films, with journal tilts and film moments; with rigid shells the edge pressure under a tilted journal is not grid-converged.",
