@@ -577,6 +577,16 @@ fn check_text(
     t
 }
 
+/// The design the report recommends: the first check that is feasible on the check grid,
+/// else the lowest-friction design confirmed feasible, else the search's best.
+fn final_recommendation(o: &OptimizationOutcome) -> Option<&DesignResult> {
+    o.check
+        .iter()
+        .find_map(|(_, c)| c.as_ref().ok().filter(|c| c.feasible()))
+        .or_else(|| recommendation(&o.confirmed_all))
+        .or_else(|| o.front.first())
+}
+
 /// What a designer should take: the lowest-friction design that full numerics confirm as
 /// feasible.
 fn recommendation(confirmed: &[DesignResult]) -> Option<&DesignResult> {
@@ -903,26 +913,42 @@ pub fn write_outputs(
         plots.push(file);
     }
 
-    // h_min margin per bearing of the recommended design.
-    if let Some(best) = outcome.front.first() {
-        let margin: Vec<(f64, f64)> = best
-            .figures
-            .bearing_h_min_um
+    // h_min margin per bearing of the recommended design (the report's: checked, else
+    // confirmed, else the search's best), at each fidelity it was simulated at.
+    if let Some(best) = final_recommendation(outcome) {
+        let runs: Vec<&DesignResult> = outcome
+            .confirmed_all
             .iter()
-            .enumerate()
-            .map(|(b, h)| ((b + 1) as f64, h - spec.min_h_min_um))
+            .chain(outcome.check.iter().filter_map(|(_, c)| c.as_ref().ok()))
+            .chain(outcome.front.iter())
+            .filter(|d| d.x == best.x)
+            .fold(Vec::new(), |mut v, d| {
+                if !v.iter().any(|e: &&DesignResult| e.fidelity == d.fidelity) {
+                    v.push(d);
+                }
+                v
+            });
+        let series: Vec<Series> = runs
+            .iter()
+            .map(|d| Series {
+                label: format!("margin, {}", d.fidelity),
+                points: d
+                    .figures
+                    .bearing_h_min_um
+                    .iter()
+                    .enumerate()
+                    .map(|(b, h)| ((b + 1) as f64, h - spec.min_h_min_um))
+                    .collect(),
+            })
             .collect();
-        let n = margin.len() as f64;
+        let n = best.figures.bearing_h_min_um.len() as f64;
         let p = stage.path("h_min_margin_by_bearing.svg");
         scatter_plot(
             &p,
             "Recommended design: worst h_min − limit per main bearing (all conditions)",
             "main bearing",
             "h_min margin (µm)",
-            &[Series {
-                label: "margin".into(),
-                points: margin,
-            }],
+            &series,
             &[Series {
                 label: "limit".into(),
                 points: vec![(0.8, 0.0), (n + 0.2, 0.0)],
