@@ -10,6 +10,8 @@
 //! against the grid (BENCHMARKS.md, session 13). The solver now lets the edge faces'
 //! transmissibilities reach to the physical edge (`FilmProblem::groove_edge_faces`).
 //!
+//! A circumferential groove has the same correction across the width (`groove_edge_rows`).
+//!
 //! References are the solver itself on a grid 16× finer (1920 cells, 0.19°), and the
 //! rotation invariance of the physics: rotating the groove and the journal together by any
 //! angle rotates the force with them and leaves its size unchanged.
@@ -129,5 +131,40 @@ fn a_groove_narrower_than_a_cell_still_feeds_and_keeps_its_edges() {
             (w / w_fine - 1.0).abs() < 0.03,
             "{w} vs {w_fine} on 960 cells"
         );
+    }
+}
+
+#[test]
+fn a_circumferential_groove_keeps_its_edges_across_the_width() {
+    // A 4 mm circumferential groove in the 40 mm bearing, at the mid-plane (mirror half grid)
+    // and 5 mm off it (full grid), journal at ε 0.8: the load against 192 rows across.
+    // Measured after the correction: 16 rows +3.2 % / +2.6 %, 24 rows +1.5 % / +1.2 %, 48 rows
+    // +0.20 % / +0.17 %; before it +13 % / +11 %, +20 % / +17 %, +12 % / +11 % (the edges
+    // snapped to the row centres, and did not settle with refinement).
+    let load = |n_axial: usize, z_m: f64| {
+        let mut p = FilmProblem::representative_main_bearing(Grid {
+            n_axial,
+            n_circ: 120,
+        });
+        p.supply[0].feature = SupplyFeature::CircumferentialGroove { z_m, width_m: 4e-3 };
+        let c = p.geometry.clearance_m;
+        let mut s = FilmSolver::with_problem(p, FilmSettings::default()).unwrap();
+        let phi = 250f64.to_radians();
+        let sol = s
+            .solve(&JournalState::at(0.8 * c * phi.cos(), 0.8 * c * phi.sin()))
+            .unwrap();
+        sol.force_n[0].hypot(sol.force_n[1])
+    };
+    for z_m in [0.0, 5e-3] {
+        let w_ref = load(192, z_m);
+        for (n_axial, tol) in [(16, 0.04), (24, 0.02), (48, 0.005)] {
+            let err = (load(n_axial, z_m) / w_ref - 1.0).abs();
+            assert!(
+                err < tol,
+                "groove at z {z_m} m, {n_axial} rows: {:.2} % off 192 rows (allowed {:.1} %)",
+                100.0 * err,
+                100.0 * tol
+            );
+        }
     }
 }

@@ -293,6 +293,43 @@ impl FilmProblem {
         out
     }
 
+    /// The axial faces next to a circumferential groove, per face `kf` (between rows kf − 1 and
+    /// kf, `0..=n_axial`): `Some((z_eval, factor))` where one side is a groove row and the other
+    /// is not. The same correction as [`FilmProblem::groove_edge_faces`], across the width: the
+    /// transmissibility spans the distance d from the land row's centre to the groove's
+    /// physical edge, `factor = Δz/d`, with the film evaluated half-way at `z_eval` (m).
+    pub(crate) fn groove_edge_rows(&self) -> Vec<Option<(f64, f64)>> {
+        let nz = self.grid.n_axial;
+        let l = self.geometry.length_m;
+        let dz = l / nz as f64;
+        let z_of = |k: usize| -l / 2.0 + (k as f64 + 0.5) * dz;
+        let mut out = vec![None; nz + 1];
+        let d_min = 1e-3 * dz;
+        for s in &self.supply {
+            let SupplyFeature::CircumferentialGroove { z_m, width_m } = s.feature else {
+                continue;
+            };
+            let rows = groove_rows(z_m, width_m, nz, l);
+            let (lo, hi) = (z_m - 0.5 * width_m, z_m + 0.5 * width_m);
+            for (kf, face) in out.iter_mut().enumerate().take(nz).skip(1) {
+                match (rows.contains(&(kf - 1)), rows.contains(&kf)) {
+                    (true, false) => {
+                        let land = z_of(kf);
+                        let d = (land - hi).max(d_min);
+                        *face = Some((land - 0.5 * d, dz / d));
+                    }
+                    (false, true) => {
+                        let land = z_of(kf - 1);
+                        let d = (lo - land).max(d_min);
+                        *face = Some((land + 0.5 * d, dz / d));
+                    }
+                    _ => {}
+                }
+            }
+        }
+        out
+    }
+
     /// Marks the supply cells (index `j*n_axial + k`) and their reduced-pressure values, in the
     /// frame where the line of centres is +x when the feed follows the journal.
     pub(crate) fn supply_cells(&self) -> Vec<Option<f64>> {
@@ -327,17 +364,7 @@ impl FilmProblem {
                     }
                 }
                 SupplyFeature::CircumferentialGroove { z_m, width_m } => {
-                    let mut any = false;
-                    for k in 0..nz {
-                        if (z_of(k) - z_m).abs() <= 0.5 * width_m {
-                            any = true;
-                            for j in 0..nc {
-                                out[j * nz + k] = Some(p);
-                            }
-                        }
-                    }
-                    if !any {
-                        let k = (((z_m + l / 2.0) / dz).floor().max(0.0) as usize).min(nz - 1);
+                    for k in groove_rows(z_m, width_m, nz, l) {
                         for j in 0..nc {
                             out[j * nz + k] = Some(p);
                         }
@@ -440,6 +467,21 @@ fn groove_columns(center_rad: f64, width_rad: f64, nc: usize) -> Vec<usize> {
         cols.push(((center_rad.rem_euclid(2.0 * PI) / dth).round() as usize) % nc);
     }
     cols
+}
+
+/// Rows of a circumferential groove on `nz` rows across the width `l` (centres at
+/// −l/2 + (k + ½)·Δz): those whose centre lies inside the groove, or the row holding its
+/// centre when the groove is narrower than a row.
+fn groove_rows(z_m: f64, width_m: f64, nz: usize, l: f64) -> Vec<usize> {
+    let dz = l / nz as f64;
+    let rows: Vec<usize> = (0..nz)
+        .filter(|&k| (-l / 2.0 + (k as f64 + 0.5) * dz - z_m).abs() <= 0.5 * width_m)
+        .collect();
+    if rows.is_empty() {
+        vec![(((z_m + l / 2.0) / dz).floor().max(0.0) as usize).min(nz - 1)]
+    } else {
+        rows
+    }
 }
 
 /// An angle wrapped into (−π, π].

@@ -47,6 +47,10 @@
 //!
 //! Discretisation: cell-centred finite volumes (default 24 axial × 240 circumferential), face
 //! transmissibilities from the film at the face centre, Couette flux `θ_upwind·h_c(face)`.
+//! Feed cells hold the supply pressure; next to an axial or circumferential groove the face
+//! transmissibility reaches to the groove's physical edge instead of the feed cell's centre
+//! (second-order in where the film starts to build pressure; a feed hole still snaps to the
+//! cells whose centres it covers).
 //! The complementarity conditions are enforced with one "universal" unknown per cell,
 //! `u ≥ 0 ⇒ q = u, θ = 1` and `u < 0 ⇒ q = 0, θ = 1 + u`, and the resulting piecewise-linear
 //! system is solved by a semismooth (active-set) Newton method. Its generalised Jacobian is an

@@ -182,6 +182,9 @@ pub struct FilmSolver {
     th_face_factor: Vec<f64>,
     z_c: Vec<f64>,
     z_f: Vec<f64>,
+    /// Per axial face: Δz over the distance its Poiseuille flux spans (1, or more at a groove
+    /// edge).
+    z_face_factor: Vec<f64>,
     // per-position coefficients (dimensionless)
     h_cell: Vec<f64>,
     /// Asperity contact pressure (Pa) and its derivative in h (Pa/m) per cell at `h_cell`,
@@ -494,8 +497,14 @@ impl FilmSolver {
         let z_c = (0..nz)
             .map(|k| -0.5 * g.length_m + (k as f64 + 0.5) * dz)
             .collect();
+        // Axial faces: at the face, except next to a circumferential groove (`groove_edge_rows`;
+        // the half grid's faces are the full grid's first nz + 1).
+        let edge_rows = problem.groove_edge_rows();
         let z_f = (0..=nz)
-            .map(|k| -0.5 * g.length_m + k as f64 * dz)
+            .map(|k| edge_rows[k].map_or(-0.5 * g.length_m + k as f64 * dz, |e| e.0))
+            .collect();
+        let z_face_factor = (0..=nz)
+            .map(|k| edge_rows[k].map_or(1.0, |e| e.1))
             .collect();
         let par = Par::Seq;
         let req = StackReq::any_of(&[
@@ -539,6 +548,7 @@ impl FilmSolver {
             th_face_factor,
             z_c,
             z_f,
+            z_face_factor,
             h_cell: vec![0.0; n],
             pa_cell: vec![0.0; n],
             dpa_cell: vec![0.0; n],
@@ -963,6 +973,7 @@ impl FilmSolver {
                 };
                 let hf = gap(cc, sc, z) + dface;
                 let cf = table.eval(hf);
+                let edge = edge * self.z_face_factor[kf];
                 self.t_z[idx] = edge * cf.kz * d_theta / d_zeta;
                 self.dt_z[idx] = edge * cf.dkz * d_theta / d_zeta;
             }
