@@ -428,7 +428,6 @@ pub fn optimize(
             }),
     );
 
-    // The recommendation once more on the check grid (archived like every evaluation).
     // The recommendation once more on the check grid (archived like every evaluation). When
     // it fails there, the next candidate is the lowest-friction confirmed design whose film
     // exceeds the limit by the film the check took off, scaled: a deterministic sequence, so
