@@ -46,6 +46,18 @@ fn assert_refinement_no_worse(report: &str, heading: &str) {
     }
 }
 
+/// `lubeopt optimize FILE --max-evaluations N --out OUT`, which must succeed.
+fn optimize(file: &std::path::Path, out: &std::path::Path, max_evaluations: &str) {
+    let o = Command::new(env!("CARGO_BIN_EXE_lubeopt"))
+        .args(["optimize", file.to_str().unwrap()])
+        .args(["--max-evaluations", max_evaluations])
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
 fn study() -> String {
     common::engine_one_condition("1400rpm", "tiny-opt")
         + r#"
@@ -79,15 +91,7 @@ fn optimize_writes_a_feasible_front_and_resumes_without_recomputing() {
     let file = dir.join("tiny.toml");
     std::fs::write(&file, study()).unwrap();
     let out = dir.join("out");
-    let run = || {
-        let o = Command::new(env!("CARGO_BIN_EXE_lubeopt"))
-            .args(["optimize", file.to_str().unwrap(), "--max-evaluations", "4"])
-            .arg("--out")
-            .arg(&out)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    };
+    let run = || optimize(&file, &out, "4");
     run();
     let archive = std::fs::read(out.join("evaluations.csv")).unwrap();
     let evals = rows(&out.join("evaluations.csv"));
@@ -173,13 +177,7 @@ upper = 0.5
     )
     .unwrap();
     let out = dir.join("out");
-    let o = Command::new(env!("CARGO_BIN_EXE_lubeopt"))
-        .args(["optimize", file.to_str().unwrap(), "--max-evaluations", "6"])
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    optimize(&file, &out, "6");
     let num = |r: &HashMap<String, String>, k: &str| -> f64 { r[k].parse().unwrap() };
     // The SQP refinement (grade held) ran and, from a feasible start, ends no worse: its best
     // merit point is feasible with at most the start's friction, or infeasible.
@@ -247,13 +245,7 @@ fn the_recommendation_is_checked_on_a_finer_grid_when_asked() {
     );
     std::fs::write(&file, text).unwrap();
     let out = dir.join("out");
-    let o = Command::new(env!("CARGO_BIN_EXE_lubeopt"))
-        .args(["optimize", file.to_str().unwrap(), "--max-evaluations", "4"])
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    optimize(&file, &out, "4");
     let evals = rows(&out.join("evaluations.csv"));
     let checks: Vec<&HashMap<String, String>> = evals
         .iter()

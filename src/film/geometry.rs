@@ -258,8 +258,6 @@ impl FilmProblem {
         let nc = self.grid.n_circ;
         let dth = 2.0 * PI / nc as f64;
         let mut out = vec![None; nc];
-        // A land centre closer than this to the edge is, to the grid, on it.
-        let d_min = 1e-3 * dth;
         for s in &self.supply {
             let SupplyFeature::AxialGroove {
                 center_rad,
@@ -274,17 +272,15 @@ impl FilmProblem {
             for (j, face) in out.iter_mut().enumerate() {
                 let jp = (j + 1) % nc;
                 match (in_groove(j), in_groove(jp)) {
+                    // Downstream edge: land cell j + 1.
                     (true, false) => {
-                        // Downstream edge: land cell j + 1.
                         let land = jp as f64 * dth;
-                        let d = wrap_pi(land - hi).max(d_min);
-                        *face = Some((land - 0.5 * d, dth / d));
+                        *face = Some(edge_face(land, wrap_pi(land - hi), dth));
                     }
+                    // Upstream edge: land cell j.
                     (false, true) => {
-                        // Upstream edge: land cell j.
                         let land = j as f64 * dth;
-                        let d = wrap_pi(lo - land).max(d_min);
-                        *face = Some((land + 0.5 * d, dth / d));
+                        *face = Some(edge_face(land, -wrap_pi(lo - land), dth));
                     }
                     _ => {}
                 }
@@ -304,7 +300,6 @@ impl FilmProblem {
         let dz = l / nz as f64;
         let z_of = |k: usize| -l / 2.0 + (k as f64 + 0.5) * dz;
         let mut out = vec![None; nz + 1];
-        let d_min = 1e-3 * dz;
         for s in &self.supply {
             let SupplyFeature::CircumferentialGroove { z_m, width_m } = s.feature else {
                 continue;
@@ -313,15 +308,9 @@ impl FilmProblem {
             let (lo, hi) = (z_m - 0.5 * width_m, z_m + 0.5 * width_m);
             for (kf, face) in out.iter_mut().enumerate().take(nz).skip(1) {
                 match (rows.contains(&(kf - 1)), rows.contains(&kf)) {
-                    (true, false) => {
-                        let land = z_of(kf);
-                        let d = (land - hi).max(d_min);
-                        *face = Some((land - 0.5 * d, dz / d));
-                    }
+                    (true, false) => *face = Some(edge_face(z_of(kf), z_of(kf) - hi, dz)),
                     (false, true) => {
-                        let land = z_of(kf - 1);
-                        let d = (lo - land).max(d_min);
-                        *face = Some((land + 0.5 * d, dz / d));
+                        *face = Some(edge_face(z_of(kf - 1), -(lo - z_of(kf - 1)), dz))
                     }
                     _ => {}
                 }
@@ -482,6 +471,15 @@ fn groove_rows(z_m: f64, width_m: f64, nz: usize, l: f64) -> Vec<usize> {
     } else {
         rows
     }
+}
+
+/// The corrected face between a land cell centred at `land` and a groove edge `offset` away
+/// from it (`land − edge`, wrapped where the coordinate is periodic; cells `cell` wide): the
+/// point half-way between them and the factor `cell / d` over their distance d. A land centre
+/// closer than 10⁻³ of a cell to the edge is, to the grid, on it.
+fn edge_face(land: f64, offset: f64, cell: f64) -> (f64, f64) {
+    let d = offset.abs().max(1e-3 * cell);
+    (land - offset.signum() * 0.5 * d, cell / d)
 }
 
 /// An angle wrapped into (−π, π].

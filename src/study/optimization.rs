@@ -579,11 +579,30 @@ fn check_text(
 /// The design the report recommends: the first check that is feasible on the check grid,
 /// else the lowest-friction design confirmed feasible, else the search's best.
 fn final_recommendation(o: &OptimizationOutcome) -> Option<&DesignResult> {
+    checked_recommendation(o)
+        .or_else(|| recommendation(&o.confirmed_all))
+        .or_else(|| o.front.first())
+}
+
+/// The first check that is feasible on the check grid.
+fn checked_recommendation(o: &OptimizationOutcome) -> Option<&DesignResult> {
     o.check
         .iter()
         .find_map(|(_, c)| c.as_ref().ok().filter(|c| c.feasible()))
-        .or_else(|| recommendation(&o.confirmed_all))
-        .or_else(|| o.front.first())
+}
+
+/// The report's bold line naming a recommended design at its fidelity.
+fn recommended_line(heading: &str, design: &str, c: &DesignResult) -> String {
+    format!(
+        "**{heading} (`{}`):** {design} — {:.1} W, worst film {:.3} µm at MB{} in `{}` (margin {:.3} µm), p_max {:.1} MPa.\n\n",
+        c.fidelity,
+        c.figures.friction_power_w,
+        c.figures.min_h_min_um,
+        c.figures.critical_bearing,
+        c.figures.critical_condition,
+        c.margins[0],
+        c.figures.max_p_max_mpa
+    )
 }
 
 /// What a designer should take: the lowest-friction design that full numerics confirm as
@@ -1059,16 +1078,10 @@ fn report(
                 }
             }
             match recommendation(&o.confirmed_all) {
-                Some(c) => r.push_str(&format!(
-                    "**Recommended, feasible at full numerics (`{}`):** {} — {:.1} W, worst film {:.3} µm at MB{} in `{}` (margin {:.3} µm), p_max {:.1} MPa.\n\n",
-                    o.fidelity.1,
-                    design_text(problem, spec, &c.x),
-                    c.figures.friction_power_w,
-                    c.figures.min_h_min_um,
-                    c.figures.critical_bearing,
-                    c.figures.critical_condition,
-                    c.margins[0],
-                    c.figures.max_p_max_mpa
+                Some(c) => r.push_str(&recommended_line(
+                    "Recommended, feasible at full numerics",
+                    &design_text(problem, spec, &c.x),
+                    c,
                 )),
                 None if !o.confirmed_all.is_empty() => r.push_str("**No confirmed design is feasible at full numerics**: the exploration grid over-predicts the film near the limit; confirm more designs (`--confirm N`) or raise `min_h_min_um` for the search.\n\n"),
                 None => {}
@@ -1077,22 +1090,12 @@ fn report(
                 r.push_str(&check_text(check, &design_text(problem, spec, &check.0.x)));
             }
             if let Some((first, _)) = o.check.first() {
-                let held = o
-                    .check
-                    .iter()
-                    .find_map(|(_, c)| c.as_ref().ok().filter(|c| c.feasible()));
-                match held {
+                match checked_recommendation(o) {
                     Some(c) if c.x == first.x => {}
-                    Some(c) => r.push_str(&format!(
-                        "**Recommended, feasible on the check grid too (`{}`):** {} — {:.1} W, worst film {:.3} µm at MB{} in `{}` (margin {:.3} µm), p_max {:.1} MPa.\n\n",
-                        c.fidelity,
-                        design_text(problem, spec, &c.x),
-                        c.figures.friction_power_w,
-                        c.figures.min_h_min_um,
-                        c.figures.critical_bearing,
-                        c.figures.critical_condition,
-                        c.margins[0],
-                        c.figures.max_p_max_mpa
+                    Some(c) => r.push_str(&recommended_line(
+                        "Recommended, feasible on the check grid too",
+                        &design_text(problem, spec, &c.x),
+                        c,
                     )),
                     None => r.push_str(&format!(
                         "**No checked design is feasible on the check grid** ({} checked): take the confirmed design with the most film, raise `min_h_min_um`, or confirm on the finer grid.\n\n",
