@@ -33,6 +33,8 @@ fn cycle(c: &mut Criterion) {
         ("12x120_step4deg", g12, 4.0, true),
         ("12x120_step4deg_full_grid", g12, 4.0, false),
         ("24x240_step4deg", Grid::default(), 4.0, true),
+        // The issue-3 target case: ≤ 0.5 s per cycle at 1° on 24 × 240.
+        ("24x240_step1deg", Grid::default(), 1.0, true),
     ] {
         let film_settings = FilmSettings {
             mirror_symmetry: mirror,

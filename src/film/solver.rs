@@ -71,6 +71,24 @@ struct Transient {
     volume_prev_m3: f64,
     /// Universal variable of the last accepted step: the restart point after a failed trial.
     u_accepted: Vec<f64>,
+    /// Journal state of the last accepted step.
+    state_accepted: JournalState,
+    /// The accepted level before it: the linear extrapolation in time that starts the next
+    /// step ([`Transient::extrapolate`]). `None` until two levels were accepted.
+    previous: Option<PreviousLevel>,
+    /// True from an accepted step until the first solve of the next one.
+    step_fresh: bool,
+}
+
+/// The accepted time level before the last one (see [`Transient::previous`]).
+#[derive(Clone, Debug)]
+struct PreviousLevel {
+    /// Its universal variable (same layout as `u_accepted`).
+    u: Vec<f64>,
+    /// Its journal state.
+    state: JournalState,
+    /// Length of the step from it to the last accepted level, s.
+    dt_s: f64,
 }
 
 /// A saved transient state (see [`FilmSolver::transient_checkpoint`]).
@@ -93,6 +111,29 @@ impl Transient {
             (Some((m2, _)), true) => 2.0 * self.mass_prev[c] - 0.5 * m2[c],
             _ => self.mass_prev[c],
         }
+    }
+
+    /// The start of the next step from the last two accepted levels: u and the journal state
+    /// extrapolated linearly to the end of a step of `dt_s`, or `None` before two levels exist.
+    ///
+    /// Why: the cavitation fronts move by about a cell per step, so starting from the last
+    /// level leaves 10–30 cells on the wrong branch and the semismooth Newton iteration
+    /// corrects them over 3–5 factorizations. Measured on one bearing, 24 × 240, 1° steps
+    /// (BENCHMARKS.md session 14): 40 % fewer factorizations than the position tangent alone,
+    /// the same converged films.
+    fn extrapolate(&self, dt_s: f64, u: &mut [f64]) -> Option<JournalState> {
+        let prev = self.previous.as_ref()?;
+        let r = dt_s / prev.dt_s;
+        for ((x, a), b) in u.iter_mut().zip(&self.u_accepted).zip(&prev.u) {
+            *x = a + r * (a - b);
+        }
+        let (a, b) = (&self.state_accepted, &prev.state);
+        Some(JournalState {
+            ex_m: a.ex_m + r * (a.ex_m - b.ex_m),
+            ey_m: a.ey_m + r * (a.ey_m - b.ey_m),
+            tilt_x: a.tilt_x + r * (a.tilt_x - b.tilt_x),
+            tilt_y: a.tilt_y + r * (a.tilt_y - b.tilt_y),
+        })
     }
 
     /// The same discrete derivative of the stored volume, m³/s.
@@ -201,6 +242,8 @@ pub struct FilmSolver {
     /// solve: what a transient step accepts.
     last_mass: Vec<f64>,
     last_volume_m3: f64,
+    /// Journal state of the last solve (bearing frame).
+    last_state: JournalState,
     t_th: Vec<f64>,
     dt_th: Vec<f64>,
     a_th: Vec<f64>,
@@ -404,6 +447,7 @@ impl FilmSolver {
         full.has_warm_start = self.has_warm_start;
         full.last_mass = self.to_full_layout(&self.last_mass);
         full.last_volume_m3 = self.last_volume_m3;
+        full.last_state = self.last_state;
         full.transient = self.transient.as_ref().map(|t| self.transient_to_full(t));
         full.deformation = self.deformation.as_ref().map(|d| self.to_full_layout(d));
         for col in 0..self.tangent_cols {
@@ -430,6 +474,13 @@ impl FilmSolver {
                 .map(|(m, v)| (self.to_full_layout(m), *v)),
             volume_prev_m3: t.volume_prev_m3,
             u_accepted: self.to_full_layout(&t.u_accepted),
+            state_accepted: t.state_accepted,
+            previous: t.previous.as_ref().map(|p| PreviousLevel {
+                u: self.to_full_layout(&p.u),
+                state: p.state,
+                dt_s: p.dt_s,
+            }),
+            step_fresh: t.step_fresh,
         }
     }
 
@@ -557,6 +608,7 @@ impl FilmSolver {
             transient: None,
             last_mass: vec![0.0; n],
             last_volume_m3: 0.0,
+            last_state: JournalState::at(0.0, 0.0),
             t_th: vec![0.0; n],
             dt_th: vec![0.0; n],
             a_th: vec![0.0; n],
@@ -719,6 +771,9 @@ impl FilmSolver {
             bdf2: false,
             volume_prev_m3: self.last_volume_m3,
             u_accepted: self.u.clone(),
+            state_accepted: self.last_state,
+            previous: None,
+            step_fresh: false,
         });
         self.set_time_step(dt_s)
     }
@@ -750,8 +805,45 @@ impl FilmSolver {
             tr.mass_prev2 = Some((old, tr.volume_prev_m3));
             tr.volume_prev_m3 = self.last_volume_m3;
             tr.bdf2 = true;
-            tr.u_accepted.copy_from_slice(&self.u);
+            // The old accepted level becomes the previous one (its buffer reused).
+            let state = tr.state_accepted;
+            match tr.previous.as_mut() {
+                Some(p) => {
+                    std::mem::swap(&mut p.u, &mut tr.u_accepted);
+                    tr.u_accepted.copy_from_slice(&self.u);
+                    p.state = state;
+                    p.dt_s = tr.dt_s;
+                }
+                None => {
+                    let u = std::mem::replace(&mut tr.u_accepted, self.u.clone());
+                    tr.previous = Some(PreviousLevel {
+                        u,
+                        state,
+                        dt_s: tr.dt_s,
+                    });
+                }
+            }
+            tr.state_accepted = self.last_state;
+            tr.step_fresh = true;
         }
+    }
+
+    /// The starting film of a solve: in a transient's first solve after an accepted step, the
+    /// last two levels extrapolated in time ([`Transient::extrapolate`]); then the tangent
+    /// predictor from the last sensitivities to `st`.
+    fn start_film(&mut self, st: &JournalState) {
+        if let Some(tr) = self.transient.as_mut() {
+            if tr.step_fresh {
+                tr.step_fresh = false;
+                if let Some(s_ex) = tr.extrapolate(tr.dt_s, &mut self.u) {
+                    // The tangent then corrects from the extrapolated state to `st`.
+                    if self.tangent_state.is_some() {
+                        self.tangent_state = Some(s_ex);
+                    }
+                }
+            }
+        }
+        self.predict(st);
     }
 
     /// The transient's old time levels, to return to after a failed attempt at a step that
@@ -1284,7 +1376,7 @@ impl FilmSolver {
             self.u.iter_mut().for_each(|x| *x = 0.0);
         }
         if self.has_warm_start {
-            self.predict(st);
+            self.start_film(st);
         }
         for c in 0..n {
             if self.is_supply[c] {
@@ -1344,7 +1436,7 @@ impl FilmSolver {
         }
         self.has_warm_start = true;
         let mut sol = self.outputs(st, iterations, rel)?;
-        self.record_mass(&mut sol);
+        self.record_mass(&mut sol, st);
         if self.settings.sensitivities != SensitivityMode::Off {
             self.fill_jacobian();
             sol.sensitivities = Some(self.sensitivities(st)?);
@@ -1463,7 +1555,8 @@ impl FilmSolver {
 
     /// Stores θ·h_T of this solve (for accepting it as a time level) and reports the stored
     /// volume outside the feed and, in a transient, its rate of change.
-    fn record_mass(&mut self, sol: &mut FilmSolution) {
+    fn record_mass(&mut self, sol: &mut FilmSolution, st: &JournalState) {
+        self.last_state = *st;
         let g = self.problem.geometry;
         let da = self.cell_area_m2();
         let mut vol = 0.0;
@@ -1937,5 +2030,56 @@ mod tests {
             s.rhs[0],
             direct[0]
         );
+    }
+
+    /// A step starts from the last two accepted levels extrapolated to its end, with unequal
+    /// steps weighted by their lengths: a state linear in time is reproduced to round-off,
+    /// once per step (later trials of the same step keep their warm start).
+    #[test]
+    fn a_step_starts_from_the_levels_extrapolated_in_time() {
+        let prob = FilmProblem::representative_main_bearing(Grid {
+            n_axial: 4,
+            n_circ: 24,
+        });
+        let mut s = FilmSolver::with_problem(prob, FilmSettings::default()).unwrap();
+        let c = s.problem.geometry.clearance_m;
+        s.solve(&JournalState::at(0.3 * c, 0.0)).unwrap();
+        let n = s.u.len();
+        // u(t) = a + b·t per cell, journal x(t) = x0 + v·t; levels at t = 0, 1 ms, 3 ms.
+        let a: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+        let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.11).cos() * 100.0).collect();
+        let at = |t: f64| -> Vec<f64> { a.iter().zip(&b).map(|(a, b)| a + b * t).collect() };
+        let state = |t: f64| JournalState::at((0.3 + 50.0 * t) * c, -20.0 * t * c);
+        s.u = at(0.0);
+        s.last_state = state(0.0);
+        s.begin_transient(1e-3).unwrap();
+        s.tangent_state = None;
+        // One accepted level only: nothing to extrapolate from.
+        s.start_film(&state(1e-3));
+        assert_eq!(s.u, at(0.0));
+        s.u = at(1e-3);
+        s.last_state = state(1e-3);
+        s.accept_step();
+        s.set_time_step(2e-3).unwrap();
+        s.u = at(1e-3);
+        s.tangent_state = Some(state(1e-3));
+        s.start_film(&state(3e-3));
+        let want = at(3e-3);
+        // Feed cells are held at the supply pressure by the predictor.
+        let err = (0..n)
+            .filter(|&i| !s.is_supply[i])
+            .map(|i| (s.u[i] - want[i]).abs())
+            .fold(0.0, f64::max);
+        // Round-off of a + b·t at |b·t| ≤ 0.3: a few ulps of 1.
+        assert!(err < 1e-14, "extrapolated u off by {err}");
+        let st = s.tangent_state.unwrap();
+        let want_st = state(3e-3);
+        assert!((st.ex_m - want_st.ex_m).abs() < 1e-12 * c);
+        assert!((st.ey_m - want_st.ey_m).abs() < 1e-12 * c);
+        // A second trial of the same step keeps its start.
+        s.u = at(0.0);
+        s.tangent_state = None;
+        s.start_film(&state(3e-3));
+        assert_eq!(s.u, at(0.0));
     }
 }

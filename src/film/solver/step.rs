@@ -118,7 +118,7 @@ impl FilmSolver {
             s.ey_m *= 0.98 * e_max / e0;
         }
         self.update_geometry(&s)?;
-        self.predict(&s);
+        self.start_film(&s);
         for cell in 0..n {
             if self.is_supply[cell] {
                 self.u[cell] = self.supply[cell];
@@ -304,7 +304,7 @@ impl FilmSolver {
         let n = self.u.len();
         self.has_warm_start = true;
         let mut solution = self.outputs(&s, iterations, film_residual)?;
-        self.record_mass(&mut solution);
+        self.record_mass(&mut solution, &s);
         self.tangent[..2 * n].copy_from_slice(&du[n..3 * n]);
         self.tangent_cols = 2;
         self.tangent_state = Some(s);
