@@ -587,6 +587,7 @@ fn build_problem(
         viscosity,
         speed_rad_s: rpm * 2.0 * PI / 60.0,
         compliance: None,
+        fe_compliance: None,
     };
     Ok(problem)
 }

@@ -32,6 +32,7 @@ fn squeeze_problem(l_over_d: f64) -> FilmProblem {
         viscosity: FilmViscosity::isoviscous(0.01),
         speed_rad_s: 0.0,
         compliance: None,
+        fe_compliance: None,
     }
 }
 

@@ -43,7 +43,8 @@ pub trait JournalSupport: Send {
     fn restore(&mut self, checkpoint: &Self::Checkpoint);
 
     /// The nearest state the support can take (for a rough film: the journal surface at most
-    /// 2σ into the shell at both edges).
+    /// 2σ into the shell at both edges, plus 1.5× the largest elastic opening of the last
+    /// solve when the shell is elastic).
     fn admissible(&self, state: JournalState) -> JournalState;
 
     /// Radial clearance (m) and width (m): the scales of periodicity and moment residuals.
@@ -123,6 +124,9 @@ impl JournalSupport for FilmSolver {
         } else {
             crate::film::SMOOTH_EPS_MAX * c
         };
+        // An elastic shell recedes under the film: the journal may follow it (by up to 1.5×
+        // the largest opening of the last solve, which the next solve then updates).
+        let e_max = e_max + 1.5 * self.elastic_opening_m();
         within_clearance(state, e_max, 0.5 * p.geometry.length_m)
     }
 

@@ -5,6 +5,9 @@
 //! journals, engines or grids: the film layer ([`crate::film`]) asks a model for its
 //! compliance and applies it cell by cell inside its own Newton iteration.
 //!
+//! A compliance matrix condensed from an external FE model of shell and housing is read and
+//! applied by [`FeCompliance`] (module `fe`).
+//!
 //! # Built-in model: thin elastic layer on a rigid backing (Winkler / column model)
 //!
 //! A layer of thickness t, bonded to a rigid backing and loaded by a pressure that varies
@@ -27,6 +30,9 @@
 //!   against a finite-element compliance matrix of the housing when one exists.
 //! - Linear elasticity, small displacements.
 
+mod fe;
+pub use fe::{resolve, CondensedCompliance, FeCompliance, Patch};
+
 /// Errors of the compliance models: a datum out of its range.
 #[derive(Debug, thiserror::Error)]
 pub enum ElasticError {
@@ -40,6 +46,22 @@ pub enum ElasticError {
         /// The allowed range, in words.
         allowed: &'static str,
     },
+    /// A compliance file cannot be used (line 0: the file as a whole).
+    #[error("{}{}: {message}", path.display(), if *line > 0 { format!(", line {line}") } else { String::new() })]
+    File {
+        /// The file.
+        path: std::path::PathBuf,
+        /// 1-based line, 0 for the whole file.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// The FE nodes do not form a usable grid.
+    #[error("{0}")]
+    Grid(String),
+    /// The FE matrix is not a compliance (size, symmetry, sign).
+    #[error("{0}")]
+    Matrix(String),
 }
 
 /// Thin elastic layer on a rigid backing (column model, see the module docs).
@@ -164,6 +186,7 @@ mod tests {
             match bad.validate() {
                 Err(ElasticError::InvalidInput { field: f, .. }) => assert_eq!(f, field),
                 Ok(()) => panic!("{field} accepted"),
+                Err(other) => panic!("{field}: {other}"),
             }
         }
     }

@@ -53,6 +53,7 @@ pub fn chart_problem(l_over_d: f64, grid: Grid) -> FilmProblem {
         viscosity: FilmViscosity::isoviscous(0.01),
         speed_rad_s: 1000.0 * 2.0 * PI / 60.0,
         compliance: None,
+        fe_compliance: None,
     }
 }
 

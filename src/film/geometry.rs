@@ -109,6 +109,9 @@ pub struct FilmProblem {
     /// Elastic compliance of the shell: the gap opens by δ = C·p under the hydrodynamic
     /// pressure, solved together with the film (see [`crate::film`]); `None` = rigid shell.
     pub compliance: Option<crate::elastic::LayerCompliance>,
+    /// Compliance condensed from an FE model of shell and housing ([`crate::elastic`]); adds
+    /// to `compliance` when both are given. `None` = none.
+    pub fe_compliance: Option<std::sync::Arc<crate::elastic::FeCompliance>>,
 }
 
 impl FilmProblem {
@@ -140,6 +143,7 @@ impl FilmProblem {
             viscosity: FilmViscosity::isoviscous(0.0069),
             speed_rad_s: 1900.0 * PI / 30.0,
             compliance: None,
+            fe_compliance: None,
         }
     }
 
@@ -218,6 +222,11 @@ impl FilmProblem {
                     },
                     value,
                     allowed: allowed.into(),
+                },
+                other => FilmError::InvalidInput {
+                    field: "compliance",
+                    value: f64::NAN,
+                    allowed: other.to_string(),
                 },
             })?;
         }

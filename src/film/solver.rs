@@ -158,6 +158,66 @@ pub enum SensitivityMode {
     Exact,
 }
 
+/// A condensed FE compliance as the film uses it. Its local part (a cell's mean displacement
+/// under its own pressure, m/Pa) joins the layer's in `compliance` and is solved inside the
+/// Newton iteration like the layer; the rest, δ_nl = (C_FE − c_local)·p, is a gap field
+/// iterated to a fixed point around the film solve ([`FilmSolver::solve`]).
+///
+/// Why the self part and not the housing's uniform-pressure compliance: the latter puts the
+/// whole smooth response of the housing on every cell's own pressure, and the fixed point
+/// then has to undo it; on a housing that breathes (every node moved by the total force) it
+/// did not converge in 60 iterations, against 9 with the self part
+/// (tests/film_fe_compliance.rs).
+#[derive(Clone, Debug)]
+struct FeElastic {
+    op: crate::elastic::CondensedCompliance,
+    local_m_per_pa: f64,
+}
+
+/// Aitken's dynamic relaxation of a vector fixed point x ← x + ω·r (Irons & Tuck 1969;
+/// Küttler & Wall 2008): ω ← −ω·rₖ₋₁ᵀ(rₖ − rₖ₋₁)/|rₖ − rₖ₋₁|², from ω = ½, kept in
+/// [0.02, 1.5].
+struct Aitken {
+    omega: f64,
+    r_prev: Option<Vec<f64>>,
+}
+
+impl Default for Aitken {
+    fn default() -> Self {
+        Self {
+            omega: 0.5,
+            r_prev: None,
+        }
+    }
+}
+
+impl Aitken {
+    /// The relaxation for the update along residual `r` (and remembers `r`).
+    fn relaxation(&mut self, r: &[f64]) -> f64 {
+        match &mut self.r_prev {
+            Some(rp) => {
+                let (mut num, mut den) = (0.0, 0.0);
+                for (a, b) in r.iter().zip(rp.iter()) {
+                    num += b * (a - b);
+                    den += (a - b) * (a - b);
+                }
+                if den > 0.0 {
+                    self.omega = (-self.omega * num / den).clamp(0.02, 1.5);
+                }
+                rp.copy_from_slice(r);
+            }
+            None => self.r_prev = Some(r.to_vec()),
+        }
+        self.omega
+    }
+}
+
+/// Fixed-point tolerance on the FE gap field, relative to the clearance (1e-6 c is 55 pm in
+/// the default bearing, 5e-5 of a 1 µm film).
+const FE_TOLERANCE: f64 = 1e-6;
+/// Fixed-point iteration limit of the FE gap field.
+const FE_MAX_ITERATIONS: usize = 60;
+
 /// Scale of the void fraction relative to the dimensionless pressure in the universal
 /// variable (θ = 1 + κ·u for u < 0).
 const KAPPA: f64 = 1.0;
@@ -254,6 +314,14 @@ pub struct FilmSolver {
     t_mid: Vec<f64>,
     dt_z: Vec<f64>,
     deformation: Option<Vec<f64>>,
+    /// Condensed FE compliance of shell and housing, when the problem has one ([`FeElastic`]).
+    fe: Option<FeElastic>,
+    /// Its non-local part δ_nl = (C_FE − c_local)·p at the last fixed-point iterate, m per
+    /// cell (empty without FE compliance); part of the fixed gap in `update_geometry`.
+    nl_delta: Vec<f64>,
+    /// dδ_nl/ds for the `tangent_cols` state components (m per unit of s, column-major),
+    /// from the last sensitivities: the predictor moves δ_nl with u.
+    nl_tangent: Vec<f64>,
     /// Shell compliance C = t/E_c, m/Pa, when the shell is elastic (δ = C·p is then part of
     /// the film's unknowns, see `update_geometry` and `add_elastic_jacobian`).
     compliance: Option<f64>,
@@ -347,6 +415,18 @@ impl FilmSolver {
         }
         let mirror = settings.mirror_symmetry && mirror_qualifies(&problem);
         Self::build(problem, pattern, settings, mirror)
+    }
+
+    /// True when the shell has an FE compliance (its films are solved by [`FilmSolver::solve`]
+    /// only: [`FilmSolver::solve_step`] refuses them).
+    pub fn has_fe_compliance(&self) -> bool {
+        self.fe.is_some()
+    }
+
+    /// Largest elastic opening of the gap at the last solve, m (0 for a rigid shell): how far
+    /// beyond the rigid clearance circle the journal may sit, since the shell recedes.
+    pub fn elastic_opening_m(&self) -> f64 {
+        self.delta_total.iter().fold(0.0f64, |a, &b| a.max(b))
     }
 
     /// True while this workspace solves on the axial half grid (mirror symmetry).
@@ -545,7 +625,7 @@ impl FilmSolver {
         let cos_f = (0..nc).map(|j| face_theta(j).cos()).collect();
         let sin_f = (0..nc).map(|j| face_theta(j).sin()).collect();
         let th_face_factor = edges.iter().map(|e| e.map_or(1.0, |e| e.1)).collect();
-        let z_c = (0..nz)
+        let z_c: Vec<f64> = (0..nz)
             .map(|k| -0.5 * g.length_m + (k as f64 + 0.5) * dz)
             .collect();
         // Axial faces: at the face, except next to a circumferential groove (`groove_edge_rows`;
@@ -573,7 +653,35 @@ impl FilmSolver {
             let a = SparseColMatRef::new(pattern.symbolic.as_ref(), &zeros);
             krylov::scratch(&pattern.lu_symbolic, a, RHS_COLS)
         };
-        let compliance = problem.compliance.map(|l| l.compliance_m_per_pa());
+        // FE compliance: the cells as patches (the workspace is never mirrored then).
+        let fe = problem.fe_compliance.as_ref().map(|fe| {
+            let area = g.radius_m * d_theta * dz;
+            let patches: Vec<crate::elastic::Patch> = (0..n)
+                .map(|c| crate::elastic::Patch {
+                    theta_rad: (c / nz) as f64 * d_theta,
+                    z_m: z_c[c % nz],
+                    area_m2: area,
+                })
+                .collect();
+            let op = fe.condense(&patches);
+            let local_m_per_pa = op.mean_self_compliance_m_per_pa();
+            FeElastic { op, local_m_per_pa }
+        });
+        let layer = problem.compliance.map(|l| l.compliance_m_per_pa());
+        let compliance = match (&fe, layer) {
+            (None, l) => l,
+            (Some(f), l) => Some(f.local_m_per_pa + l.unwrap_or(0.0)),
+        };
+        let nl_delta = if fe.is_some() {
+            vec![0.0; n]
+        } else {
+            Vec::new()
+        };
+        let nl_tangent = if fe.is_some() {
+            vec![0.0; 4 * n]
+        } else {
+            Vec::new()
+        };
         let coefficients = CoefficientTable::new(
             surface.clone(),
             g.clearance_m,
@@ -617,6 +725,9 @@ impl FilmSolver {
             t_mid: if mirror { vec![0.0; nc] } else { Vec::new() },
             dt_z: vec![0.0; nc * (nz + 1)],
             deformation: None,
+            fe,
+            nl_delta,
+            nl_tangent,
             compliance,
             delta_total: if compliance.is_some() {
                 vec![0.0; n]
@@ -836,8 +947,24 @@ impl FilmSolver {
             if tr.step_fresh {
                 tr.step_fresh = false;
                 if let Some(s_ex) = tr.extrapolate(tr.dt_s, &mut self.u) {
-                    // The tangent then corrects from the extrapolated state to `st`.
-                    if self.tangent_state.is_some() {
+                    // The tangent then corrects from the extrapolated state to `st`; an FE gap
+                    // field follows the journal to the extrapolated state first.
+                    if let Some(last) = self.tangent_state {
+                        let ds = [
+                            s_ex.ex_m - last.ex_m,
+                            s_ex.ey_m - last.ey_m,
+                            s_ex.tilt_x - last.tilt_x,
+                            s_ex.tilt_y - last.tilt_y,
+                        ];
+                        let n = self.u.len();
+                        if !self.nl_tangent.is_empty() {
+                            for (col, d) in ds.iter().enumerate().take(self.tangent_cols) {
+                                let t = &self.nl_tangent[col * n..(col + 1) * n];
+                                for (x, dt) in self.nl_delta.iter_mut().zip(t) {
+                                    *x += dt * d;
+                                }
+                            }
+                        }
                         self.tangent_state = Some(s_ex);
                     }
                 }
@@ -902,6 +1029,12 @@ impl FilmSolver {
                 for (u, dt) in self.u.iter_mut().zip(t) {
                     *u += dt * d;
                 }
+                if !self.nl_tangent.is_empty() {
+                    let t = &self.nl_tangent[col * n..(col + 1) * n];
+                    for (x, dt) in self.nl_delta.iter_mut().zip(t) {
+                        *x += dt * d;
+                    }
+                }
             }
         }
         for c in 0..n {
@@ -913,7 +1046,66 @@ impl FilmSolver {
 
     /// Solves the film at journal state `state` (bearing frame), warm-started from the last
     /// solve of this workspace.
+    ///
+    /// With an FE compliance the film is solved to a fixed point of its non-local gap field
+    /// ([`FeElastic`]) with Aitken's relaxation, to [`FE_TOLERANCE`] of the clearance. The
+    /// sensitivities are then those of the film with the local part only (a chord
+    /// approximation for the callers' position Newton iterations, which stop on their force
+    /// residuals).
     pub fn solve(&mut self, state: &JournalState) -> Result<FilmSolution, FilmError> {
+        if self.fe.is_none() {
+            return self.solve_film(state);
+        }
+        let n = self.u.len();
+        let tol = FE_TOLERANCE * self.problem.geometry.clearance_m;
+        let (mut p, mut d) = (vec![0.0; n], vec![0.0; n]);
+        let mut r = vec![0.0; n];
+        let mut aitken = Aitken::default();
+        let mut rmax = f64::INFINITY;
+        // Sensitivities once, at the fixed point (the inner solves do without).
+        let mode = self.settings.sensitivities;
+        self.settings.sensitivities = SensitivityMode::Off;
+        let result = (|| {
+            for it in 0..FE_MAX_ITERATIONS {
+                let mut sol = self.solve_film(state)?;
+                let Some(fe) = &self.fe else {
+                    unreachable!("checked above")
+                };
+                for (c, pc) in p.iter_mut().enumerate() {
+                    *pc = self.pressure_of(c);
+                }
+                fe.op.apply(&p, &mut d);
+                for c in 0..n {
+                    r[c] = d[c] - fe.local_m_per_pa * p[c] - self.nl_delta[c];
+                }
+                rmax = r.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+                if tracing() {
+                    eprintln!("fe fixed point {it}: |dδ| {rmax:.3e} m");
+                }
+                if rmax <= tol {
+                    if mode != SensitivityMode::Off {
+                        self.settings.sensitivities = mode;
+                        self.fill_jacobian();
+                        sol.sensitivities = Some(self.sensitivities(state)?);
+                    }
+                    return Ok(sol);
+                }
+                let omega = aitken.relaxation(&r);
+                for (x, rc) in self.nl_delta.iter_mut().zip(&r) {
+                    *x += omega * rc;
+                }
+            }
+            Err(FilmError::NotConverged {
+                iterations: FE_MAX_ITERATIONS,
+                residual: rmax / self.problem.geometry.clearance_m,
+            })
+        })();
+        self.settings.sensitivities = mode;
+        result
+    }
+
+    /// [`FilmSolver::solve`] at the current non-local gap field.
+    fn solve_film(&mut self, state: &JournalState) -> Result<FilmSolution, FilmError> {
         if self.problem.feed_follows_journal() {
             self.solve_following_feed(state)
         } else {
@@ -999,7 +1191,8 @@ impl FilmSolver {
         if let Some(cm) = self.compliance {
             let mut d = std::mem::take(&mut self.delta_total);
             for (i, di) in d.iter_mut().enumerate() {
-                let fixed = self.deformation.as_ref().map_or(0.0, |f| f[i]);
+                let fixed = self.deformation.as_ref().map_or(0.0, |f| f[i])
+                    + self.nl_delta.get(i).copied().unwrap_or(0.0);
                 *di = fixed + cm * self.pressure_of(i);
             }
             self.delta_total = d;
@@ -1779,6 +1972,9 @@ impl FilmSolver {
         } else {
             self.linear_solve(ncols, how)?;
         }
+        if self.fe.is_some() {
+            self.fe_sensitivities(ncols)?;
+        }
         self.tangent[..ncols * n].copy_from_slice(&self.rhs[..ncols * n]);
         self.tangent_cols = ncols;
         self.tangent_state = Some(*_st);
@@ -1816,6 +2012,60 @@ impl FilmSolver {
             }
         }
         Ok(Sensitivities { jacobian: jac })
+    }
+
+    /// With an FE compliance: corrects the state responses du/ds in `rhs[..ncols·n]` (those of
+    /// the film with the local compliance only) for the non-local gap field, which moves with
+    /// the pressure too: du/ds = x₀ − J⁻¹·(∂R/∂h)·N·(dp/du)·du/ds, N = C_FE − c_local, solved
+    /// as a fixed point with Aitken's relaxation, like the field itself in
+    /// [`FilmSolver::solve`], to 1e-4 of the largest response (the position Newton iterations
+    /// need a few digits). Without it the callers'
+    /// position Newton iterations see a housing as stiff as its local part and crawl.
+    fn fe_sensitivities(&mut self, ncols: usize) -> Result<(), FilmError> {
+        let n = self.u.len();
+        let x0 = self.rhs[..ncols * n].to_vec();
+        let mut x = x0.clone();
+        let mut g = vec![0.0; ncols * n];
+        let (mut pc, mut dc) = (vec![0.0; n], vec![0.0; n]);
+        let mut r = vec![0.0; ncols * n];
+        let mut aitken = Aitken::default();
+        for it in 0..FE_MAX_ITERATIONS {
+            let Some(fe) = &self.fe else {
+                return Ok(());
+            };
+            for col in 0..ncols {
+                for c in 0..n {
+                    pc[c] = self.dp_du(c) * x[col * n + c];
+                }
+                fe.op.apply(&pc, &mut dc);
+                for c in 0..n {
+                    g[col * n + c] = dc[c] - fe.local_m_per_pa * pc[c];
+                }
+            }
+            self.gap_derivative_rhs(&g, 0, ncols);
+            self.linear_solve(ncols, SolveAccuracy::Stale)?;
+            let mut rmax = 0.0f64;
+            let mut xmax = 0.0f64;
+            for i in 0..ncols * n {
+                r[i] = x0[i] + self.rhs[i] - x[i];
+                rmax = rmax.max(r[i].abs());
+                xmax = xmax.max(x[i].abs());
+            }
+            if tracing() {
+                eprintln!("fe sensitivities {it}: |dx|/|x| {:.3e}", rmax / xmax);
+            }
+            if rmax <= 1e-4 * xmax {
+                // dδ_nl/ds of the converged responses, for the predictor.
+                self.nl_tangent[..ncols * n].copy_from_slice(&g);
+                break;
+            }
+            let omega = aitken.relaxation(&r);
+            for (xi, ri) in x.iter_mut().zip(&r) {
+                *xi += omega * ri;
+            }
+        }
+        self.rhs[..ncols * n].copy_from_slice(&x);
+        Ok(())
     }
 
     /// Mirror half: solves the odd (antisymmetric) restriction of the current Jacobian for
@@ -1863,75 +2113,120 @@ impl FilmSolver {
     /// Writes −∂R/∂s (the flux residual's derivative at fixed u) for the first `ncols` journal
     /// state components s = (ex, ey, γx, γy) into right-hand-side columns `first..first+ncols`.
     fn state_derivative_rhs(&mut self, first: usize, ncols: usize) {
+        let mut rhs = std::mem::take(&mut self.rhs);
+        // dh/ds at a point (cos, sin, z) for s = ex, ey, γx, γy.
+        let dh = |cs: f64, sn: f64, z: f64, s: usize| [-cs, -sn, -z * cs, -z * sn][s];
+        self.derivative_rhs(
+            &mut rhs,
+            first,
+            ncols,
+            |j, k, s| dh(self.cos_f[j], self.sin_f[j], self.z_c[k], s),
+            |j, kf, s| dh(self.cos_c[j], self.sin_c[j], self.z_f[kf], s),
+            |j, k, s| dh(self.cos_c[j], self.sin_c[j], self.z_c[k], s),
+        );
+        self.rhs = rhs;
+    }
+
+    /// Writes −(∂R/∂h)·g for `ncols` gap fields g (m per cell, column-major in `g`) into
+    /// right-hand-side columns `first..`: faces take the mean of their two cells' gaps (the
+    /// edges their cell's), as `update_geometry` interpolates δ. Full grid only.
+    fn gap_derivative_rhs(&mut self, g: &[f64], first: usize, ncols: usize) {
+        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
+        let n = nz * nc;
+        let mut rhs = std::mem::take(&mut self.rhs);
+        self.derivative_rhs(
+            &mut rhs,
+            first,
+            ncols,
+            |j, k, s| 0.5 * (g[s * n + j * nz + k] + g[s * n + ((j + 1) % nc) * nz + k]),
+            |j, kf, s| {
+                let col = s * n + j * nz;
+                if kf == 0 {
+                    g[col]
+                } else if kf == nz {
+                    g[col + nz - 1]
+                } else {
+                    0.5 * (g[col + kf - 1] + g[col + kf])
+                }
+            },
+            |j, k, s| g[s * n + j * nz + k],
+        );
+        self.rhs = rhs;
+    }
+
+    /// −∂R/∂(gap) applied to a gap perturbation given per θ-face (`dh_th(j, k, s)`: the face
+    /// j+½ of row k), per axial face (`dh_z(j, kf, s)`) and per cell (`dh_cell`, the storage
+    /// term), for columns s < `ncols`, written into `rhs` columns `first..`; zero in feed cells.
+    fn derivative_rhs(
+        &self,
+        rhs: &mut [f64],
+        first: usize,
+        ncols: usize,
+        dh_th: impl Fn(usize, usize, usize) -> f64,
+        dh_z: impl Fn(usize, usize, usize) -> f64,
+        dh_cell: impl Fn(usize, usize, usize) -> f64,
+    ) {
         let (nz, nc) = (self.nz, self.problem.grid.n_circ);
         let n = nz * nc;
         let pp = |x: f64| x.max(0.0);
         let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
-        self.rhs[first * n..(first + ncols) * n]
+        rhs[first * n..(first + ncols) * n]
             .iter_mut()
             .for_each(|x| *x = 0.0);
-        {
-            let u = &self.u;
-            let rhs = &mut self.rhs;
-            // dh/ds at a point (cos, sin, z) for s = ex, ey, γx, γy.
-            let dh = |cs: f64, sn: f64, z: f64| [-cs, -sn, -z * cs, -z * sn];
+        let u = &self.u;
+        for j in 0..nc {
+            let jp = (j + 1) % nc;
+            for k in 0..nz {
+                let c = j * nz + k;
+                let d = jp * nz + k;
+                let dflux_dh = self.dt_th[c] * (pp(u[c]) - pp(u[d])) + self.da_th[c] * th(u[c]);
+                for s in 0..ncols {
+                    let v = dflux_dh * dh_th(j, k, s);
+                    rhs[(first + s) * n + c] -= v;
+                    rhs[(first + s) * n + d] += v;
+                }
+            }
+            let base = j * (nz + 1);
+            for kf in 0..=nz {
+                let (lo, hi, dflux) = if kf == 0 {
+                    (j * nz, NONE, self.dt_z[base] * pp(u[j * nz]))
+                } else if kf == nz {
+                    let c = j * nz + nz - 1;
+                    (c, NONE, self.dt_z[base + nz] * pp(u[c]))
+                } else {
+                    let lo = j * nz + kf - 1;
+                    (
+                        lo,
+                        lo + 1,
+                        self.dt_z[base + kf] * (pp(u[lo]) - pp(u[lo + 1])),
+                    )
+                };
+                for s in 0..ncols {
+                    let v = dflux * dh_z(j, kf, s);
+                    rhs[(first + s) * n + lo] -= v;
+                    if hi != NONE {
+                        rhs[(first + s) * n + hi] += v;
+                    }
+                }
+            }
+        }
+        // Storage term: β·θ·h_T(h_c) depends on the gap of the cell.
+        if let Some(tr) = &self.transient {
+            let beta = 2.0 * self.d_theta * self.d_zeta / (self.omega_ref * tr.dt_s);
             for j in 0..nc {
-                let jp = (j + 1) % nc;
                 for k in 0..nz {
                     let c = j * nz + k;
-                    let d = jp * nz + k;
-                    let dflux_dh = self.dt_th[c] * (pp(u[c]) - pp(u[d])) + self.da_th[c] * th(u[c]);
-                    let gh = dh(self.cos_f[j], self.sin_f[j], self.z_c[k]);
-                    for (s, ghs) in gh.iter().enumerate().take(ncols) {
-                        let v = dflux_dh * ghs;
-                        rhs[(first + s) * n + c] -= v;
-                        rhs[(first + s) * n + d] += v;
-                    }
-                }
-                let base = j * (nz + 1);
-                for kf in 0..=nz {
-                    let gh = dh(self.cos_c[j], self.sin_c[j], self.z_f[kf]);
-                    let (lo, hi, dflux) = if kf == 0 {
-                        (j * nz, NONE, self.dt_z[base] * pp(u[j * nz]))
-                    } else if kf == nz {
-                        let c = j * nz + nz - 1;
-                        (c, NONE, self.dt_z[base + nz] * pp(u[c]))
-                    } else {
-                        let lo = j * nz + kf - 1;
-                        (
-                            lo,
-                            lo + 1,
-                            self.dt_z[base + kf] * (pp(u[lo]) - pp(u[lo + 1])),
-                        )
-                    };
-                    for (s, ghs) in gh.iter().enumerate().take(ncols) {
-                        let v = dflux * ghs;
-                        rhs[(first + s) * n + lo] -= v;
-                        if hi != NONE {
-                            rhs[(first + s) * n + hi] += v;
-                        }
+                    let dm = beta * tr.a0() * th(u[c]) * self.dht_cell[c];
+                    for s in 0..ncols {
+                        rhs[(first + s) * n + c] -= dm * dh_cell(j, k, s);
                     }
                 }
             }
-            // Storage term: β·θ·h_T(h_c) depends on the position through the cell gap.
-            if let Some(tr) = &self.transient {
-                let beta = 2.0 * self.d_theta * self.d_zeta / (self.omega_ref * tr.dt_s);
-                for j in 0..nc {
-                    for k in 0..nz {
-                        let c = j * nz + k;
-                        let gh = dh(self.cos_c[j], self.sin_c[j], self.z_c[k]);
-                        let dm = beta * tr.a0() * th(u[c]) * self.dht_cell[c];
-                        for (s, ghs) in gh.iter().enumerate().take(ncols) {
-                            rhs[(first + s) * n + c] -= dm * ghs;
-                        }
-                    }
-                }
-            }
-            for s in 0..ncols {
-                for c in 0..n {
-                    if self.is_supply[c] {
-                        rhs[(first + s) * n + c] = 0.0;
-                    }
+        }
+        for s in 0..ncols {
+            for c in 0..n {
+                if self.is_supply[c] {
+                    rhs[(first + s) * n + c] = 0.0;
                 }
             }
         }
@@ -1949,7 +2244,8 @@ impl FilmSolver {
 /// viscosity law, the roughness and a (local) elastic layer do not depend on z.
 fn mirror_qualifies(problem: &FilmProblem) -> bool {
     let nz = problem.grid.n_axial;
-    if !nz.is_multiple_of(2) || nz / 2 < 2 {
+    // A measured housing is not mirror-symmetric in general.
+    if !nz.is_multiple_of(2) || nz / 2 < 2 || problem.fe_compliance.is_some() {
         return false;
     }
     let map = problem.supply_cells();

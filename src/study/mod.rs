@@ -16,7 +16,7 @@ pub mod sweep;
 pub mod thermal;
 pub mod write;
 
-use crate::elastic::LayerCompliance;
+use crate::elastic::{FeCompliance, LayerCompliance};
 use crate::engine::{Engine, PressureTrace, SyntheticPressure};
 use crate::film::{BearingGeometry, FilmProblem, Grid, Supply, SupplyFeature};
 use crate::oil::{database, FilmViscosity, Oil, ViscosityModel};
@@ -115,6 +115,24 @@ pub struct BearingSpec {
     /// housing together. Absent = rigid housing (the default).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub elastic_layer_mm: Option<f64>,
+    /// Nodes of a compliance matrix condensed from an FE model of shell and housing: a CSV
+    /// file with columns `theta_deg` (bearing frame) and `z_mm` (0 at the mid-plane), one row
+    /// per node in the matrix's order, a tensor grid over the bore; relative to the study
+    /// file. Given together with `fe_compliance_matrix_um_per_kn`; applies to every main
+    /// bearing, and adds to `elastic_layer_mm` when both are given (see [`crate::elastic`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fe_compliance_nodes: Option<String>,
+    /// The matrix of `fe_compliance_nodes`: MatrixMarket (`.mtx`) or a dense CSV without
+    /// header, µm of radial displacement (opening the gap) per kN of radial nodal force.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fe_compliance_matrix_um_per_kn: Option<String>,
+    /// FNV-1a of the two FE files' contents (set on loading; part of the model key, so an
+    /// archive does not resume across an edited matrix).
+    #[serde(skip_deserializing, skip_serializing_if = "Option::is_none")]
+    pub fe_compliance_digest: Option<String>,
+    /// The FE compliance read from those files.
+    #[serde(skip)]
+    pub fe_compliance: Option<std::sync::Arc<FeCompliance>>,
     /// Asperity contact model: `exact` Greenwood–Tripp or `paper_fit`.
     #[serde(default = "default_asperity")]
     pub asperity_model: String,
@@ -420,7 +438,50 @@ impl Study {
             o.complete();
         }
         s.validate()?;
+        s.load_fe_compliance()?;
         Ok(s)
+    }
+
+    /// Reads the FE compliance files of `[main_bearings]`, if named.
+    fn load_fe_compliance(&mut self) -> Result<(), StudyError> {
+        let b = &self.main_bearings;
+        let (nodes, matrix) = match (&b.fe_compliance_nodes, &b.fe_compliance_matrix_um_per_kn) {
+            (None, None) => return Ok(()),
+            (Some(n), Some(m)) => (n.clone(), m.clone()),
+            (Some(_), None) => {
+                return Err(self.invalid(
+                    "main_bearings.fe_compliance_matrix_um_per_kn",
+                    "(missing)",
+                    "a matrix file (.mtx or dense .csv) with fe_compliance_nodes",
+                ))
+            }
+            (None, Some(_)) => {
+                return Err(self.invalid(
+                    "main_bearings.fe_compliance_nodes",
+                    "(missing)",
+                    "a nodes file (CSV: theta_deg, z_mm) with fe_compliance_matrix_um_per_kn",
+                ))
+            }
+        };
+        let dir = self.origin.parent().unwrap_or(Path::new("."));
+        let (np, mp) = (
+            crate::elastic::resolve(dir, &nodes),
+            crate::elastic::resolve(dir, &matrix),
+        );
+        // µm/kN → m/N.
+        let fe = FeCompliance::from_files(&np, &mp, 1e-9).map_err(|e| {
+            self.invalid(
+                "main_bearings.fe_compliance_matrix_um_per_kn",
+                &matrix,
+                &format!("a condensed FE compliance: {e}"),
+            )
+        })?;
+        let mut bytes = std::fs::read(&np).unwrap_or_default();
+        bytes.extend(std::fs::read(&mp).unwrap_or_default());
+        let digest = format!("{:016x}", crate::optimize::archive::fnv1a64(&bytes));
+        self.main_bearings.fe_compliance_digest = Some(digest);
+        self.main_bearings.fe_compliance = Some(std::sync::Arc::new(fe));
+        Ok(())
     }
 
     fn invalid(&self, field: impl Into<String>, value: impl ToString, allowed: &str) -> StudyError {
@@ -917,6 +978,7 @@ impl Study {
                 youngs_modulus_pa: b.e_shell_gpa * 1e9,
                 poisson_ratio: b.nu_shell,
             }),
+            fe_compliance: b.fe_compliance.clone(),
         }
     }
 }

@@ -70,6 +70,15 @@ impl FilmSolver {
         force_scale: f64,
         settings: StepSettings,
     ) -> Result<StepOutcome, FilmError> {
+        if self.fe.is_some() {
+            return Err(FilmError::InvalidInput {
+                field: "fe_compliance",
+                value: 0.0,
+                allowed:
+                    "no FE compliance in a bordered step (use solve, the nested position Newton)"
+                        .into(),
+            });
+        }
         if self.transient.is_none() || self.problem.feed_follows_journal() {
             return Err(FilmError::InvalidInput {
                 field: "transient",
