@@ -450,9 +450,16 @@ Plots (SVG, and PNG of the same name): `friction.svg` and `asperity_friction.svg
             super::LoadModel::Coupled => "Loads come from the flexible crankshaft (an equivalent Timoshenko beam, Craig–Bampton reduced) on the seven films, with journal tilts and film moments in the balance; with rigid shells the edge pressure under a tilted journal is not grid-converged (the edge film is pessimistic); the equivalent beam's stiffness (`[crankshaft]`) is an estimate, not an FE model of a real crankshaft, and the heat balance (if any) uses the determinate loads.",
         },
         repeats_sentence(runs),
-        match study.main_bearings.elastic_layer_mm {
-            None => "Housing and shells are rigid (no elastic deformation)".to_string(),
-            Some(t) => format!("Shells deflect as a thin elastic layer on a rigid backing (δ = p·t/E_c per point, t = {t} mm lumped for lining, steel back and housing; hydrodynamic pressure only), not the housing's real, non-local compliance"),
+        match (
+            study.main_bearings.elastic_layer_mm,
+            &study.main_bearings.fe_compliance_matrix_um_per_kn,
+        ) {
+            (None, None) => "Housing and shells are rigid (no elastic deformation)".to_string(),
+            (Some(t), None) => format!("Shells deflect as a thin elastic layer on a rigid backing (δ = p·t/E_c per point, t = {t} mm lumped for lining, steel back and housing; hydrodynamic pressure only), not the housing's real, non-local compliance"),
+            (layer, Some(m)) => format!(
+                "Shells and housing deflect by the compliance matrix `{m}` (condensed from an FE model, the same for every main bearing; radial displacements under the hydrodynamic pressure only, bilinear between its nodes){}",
+                layer.map_or(String::new(), |t| format!(", plus a thin elastic layer of {t} mm"))
+            ),
         },
         crate::oil::DEFAULT_BARUS_LIMIT_PA * 1e-6
     );
