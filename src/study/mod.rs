@@ -362,8 +362,11 @@ pub fn default_optimization_study() -> String {
 /// Revision of the simulation model. Raise it with every change to lubeopt that alters what a
 /// simulation returns for the same study file (a physics or numerics fix), so that evaluation
 /// archives written before the change are not resumed as if they were current.
-/// 1: up to session 12; 2: feed-groove edges at their physical position (session 13).
-pub const MODEL_REVISION: u32 = 2;
+/// 1: up to session 12; 2: feed-groove edges at their physical position (session 13);
+/// 3: time steps start from the films extrapolated in time, and elastic shells let the
+/// journal past the rigid clearance circle (session 14: answers agree to 5e-6, but which
+/// coarse-grid evaluations fail to converge changed).
+pub const MODEL_REVISION: u32 = 3;
 
 /// What decides one evaluation besides the design and the grid and step: hashed by
 /// [`Study::model_key`].
