@@ -157,6 +157,20 @@ pub struct BearingOverride {
     pub width_mm: Option<f64>,
     /// Radial clearance, µm.
     pub clearance_um: Option<f64>,
+    /// This bearing's own FE compliance (nodes file, as `[main_bearings]
+    /// fe_compliance_nodes`); with `fe_compliance_matrix_um_per_kn` it replaces the shared one
+    /// for this bearing (an end bearing's cap and block differ from the inner ones').
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fe_compliance_nodes: Option<String>,
+    /// Its matrix (as `[main_bearings] fe_compliance_matrix_um_per_kn`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fe_compliance_matrix_um_per_kn: Option<String>,
+    /// FNV-1a of the two files (set on loading; part of the model key).
+    #[serde(skip_deserializing, skip_serializing_if = "Option::is_none")]
+    pub fe_compliance_digest: Option<String>,
+    /// The FE compliance read from those files.
+    #[serde(skip)]
+    pub fe_compliance: Option<std::sync::Arc<FeCompliance>>,
 }
 
 /// One oil case: an oil of the database and the viscosity model.
@@ -445,22 +459,55 @@ impl Study {
         Ok(s)
     }
 
-    /// Reads the FE compliance files of `[main_bearings]`, if named.
+    /// Reads the FE compliance files of `[main_bearings]` and of its overrides, if named.
     fn load_fe_compliance(&mut self) -> Result<(), StudyError> {
         let b = &self.main_bearings;
-        let (nodes, matrix) = match (&b.fe_compliance_nodes, &b.fe_compliance_matrix_um_per_kn) {
-            (None, None) => return Ok(()),
-            (Some(n), Some(m)) => (n.clone(), m.clone()),
+        let shared = self.read_fe(
+            "main_bearings",
+            &b.fe_compliance_nodes,
+            &b.fe_compliance_matrix_um_per_kn,
+        )?;
+        let own: Vec<_> = b
+            .overrides
+            .iter()
+            .enumerate()
+            .map(|(i, o)| {
+                self.read_fe(
+                    &format!("main_bearings.override[{i}]"),
+                    &o.fe_compliance_nodes,
+                    &o.fe_compliance_matrix_um_per_kn,
+                )
+            })
+            .collect::<Result<_, _>>()?;
+        let b = &mut self.main_bearings;
+        (b.fe_compliance, b.fe_compliance_digest) = shared.unzip();
+        for (o, fe) in b.overrides.iter_mut().zip(own) {
+            (o.fe_compliance, o.fe_compliance_digest) = fe.unzip();
+        }
+        Ok(())
+    }
+
+    /// One FE compliance from its two study keys under `section` (both or neither), with the
+    /// digest of the files.
+    fn read_fe(
+        &self,
+        section: &str,
+        nodes: &Option<String>,
+        matrix: &Option<String>,
+    ) -> Result<Option<(std::sync::Arc<FeCompliance>, String)>, StudyError> {
+        let (nodes, matrix) = match (nodes, matrix) {
+            (None, None) => return Ok(None),
+            (Some(n), Some(m)) => (n, m),
             (Some(_), None) => {
                 return Err(self.invalid(
-                    "main_bearings.fe_compliance_matrix_um_per_kn",
+                    format!("{section}.fe_compliance_matrix_um_per_kn"),
                     "(missing)",
                     "a matrix file (.mtx or dense .csv) with fe_compliance_nodes",
                 ))
             }
             (None, Some(_)) => {
                 return Err(self.invalid(
-                    "main_bearings.fe_compliance_nodes",
+                    format!("{section}.fe_compliance_nodes"),
                     "(missing)",
                     "a nodes file (CSV: theta_deg, z_mm) with fe_compliance_matrix_um_per_kn",
                 ))
@@ -468,23 +515,21 @@ impl Study {
         };
         let dir = self.origin.parent().unwrap_or(Path::new("."));
         let (np, mp) = (
-            crate::elastic::resolve(dir, &nodes),
-            crate::elastic::resolve(dir, &matrix),
+            crate::elastic::resolve(dir, nodes),
+            crate::elastic::resolve(dir, matrix),
         );
         // µm/kN → m/N.
         let fe = FeCompliance::from_files(&np, &mp, 1e-9).map_err(|e| {
             self.invalid(
-                "main_bearings.fe_compliance_matrix_um_per_kn",
-                &matrix,
+                format!("{section}.fe_compliance_matrix_um_per_kn"),
+                matrix,
                 &format!("a condensed FE compliance: {e}"),
             )
         })?;
         let mut bytes = std::fs::read(&np).unwrap_or_default();
         bytes.extend(std::fs::read(&mp).unwrap_or_default());
         let digest = format!("{:016x}", crate::optimize::archive::fnv1a64(&bytes));
-        self.main_bearings.fe_compliance_digest = Some(digest);
-        self.main_bearings.fe_compliance = Some(std::sync::Arc::new(fe));
-        Ok(())
+        Ok(Some((std::sync::Arc::new(fe), digest)))
     }
 
     fn invalid(&self, field: impl Into<String>, value: impl ToString, allowed: &str) -> StudyError {
@@ -981,7 +1026,9 @@ impl Study {
                 youngs_modulus_pa: b.e_shell_gpa * 1e9,
                 poisson_ratio: b.nu_shell,
             }),
-            fe_compliance: b.fe_compliance.clone(),
+            fe_compliance: o
+                .and_then(|o| o.fe_compliance.clone())
+                .or_else(|| b.fe_compliance.clone()),
         }
     }
 }
@@ -1092,6 +1139,57 @@ mod tests {
             e.contains("x.toml") && e.contains("main_bearings.elastic_layer_mm"),
             "{e}"
         );
+    }
+
+    /// The shared FE compliance reaches every bearing, an override's own matrix its bearing
+    /// only (paths relative to the study file); the model key follows the files' contents.
+    #[test]
+    fn fe_compliance_is_shared_or_per_bearing_and_keyed_by_content() {
+        let dir = std::env::temp_dir().join(format!("lubeopt-study-fe-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("n.csv"), "theta_deg,z_mm\n0,0\n120,0\n240,0\n").unwrap();
+        std::fs::write(dir.join("shared.csv"), "1,0,0\n0,1,0\n0,0,1\n").unwrap();
+        std::fs::write(dir.join("end.csv"), "2,0,0\n0,2,0\n0,0,2\n").unwrap();
+        let text = default_optimization_study().replacen(
+            "\n[main_bearings]\n",
+            "\n[main_bearings]\nfe_compliance_nodes = \"n.csv\"\nfe_compliance_matrix_um_per_kn = \"shared.csv\"\n",
+            1,
+        ) + "\n[[main_bearings.override]]\nbearing = 1\nfe_compliance_nodes = \"n.csv\"\nfe_compliance_matrix_um_per_kn = \"end.csv\"\n";
+        let path = dir.join("s.toml");
+        let s = Study::parse(&text, &path).unwrap();
+        let c = s.condition("1900rpm").unwrap();
+        let fe = |b: usize| {
+            s.bearing_problem(b, c, &s.cases[0], &DesignOverrides::default(), s.grid())
+                .fe_compliance
+                .unwrap()
+        };
+        assert_eq!(fe(2), fe(7));
+        assert_ne!(fe(1), fe(2));
+        let (f1, f2) = (fe(1), fe(2));
+        assert_eq!(
+            f1.condense(&[crate::elastic::Patch {
+                theta_rad: 0.0,
+                z_m: 0.0,
+                area_m2: 1.0
+            }])
+            .mean_self_compliance_m_per_pa(),
+            2.0 * f2
+                .condense(&[crate::elastic::Patch {
+                    theta_rad: 0.0,
+                    z_m: 0.0,
+                    area_m2: 1.0
+                }])
+                .mean_self_compliance_m_per_pa()
+        );
+        let key = s.model_key(s.optimize.as_ref().unwrap());
+        std::fs::write(dir.join("end.csv"), "3,0,0\n0,3,0\n0,0,3\n").unwrap();
+        let s2 = Study::parse(&text, &path).unwrap();
+        assert_ne!(
+            key,
+            s2.model_key(s2.optimize.as_ref().unwrap()),
+            "an edited matrix must change the key"
+        );
+        std::fs::remove_dir_all(&dir).ok();
     }
 
     #[test]
