@@ -38,6 +38,12 @@ pub struct FilmSettings {
     /// the same answers, half the unknowns. Used only when the problem qualifies; the solver
     /// returns to the full grid by itself, for good, at the first tilted state.
     pub mirror_symmetry: bool,
+    /// In a transient, reuse a stale LU only while no cell has changed branch since its
+    /// factorization, and for one BiCGSTAB iteration (the limits of the bordered step,
+    /// `STEP_MAX_FLIPS`, `STEP_KRYLOV_MAX`). The crank train's trial films set it: 25 % less
+    /// CPU per coupled run (BENCHMARKS.md, session 14). Off for the single-bearing cycle's
+    /// nested fallback, whose position Newton it made fail on coarse grids.
+    pub strict_lu_reuse_in_transients: bool,
 }
 
 impl Default for FilmSettings {
@@ -49,6 +55,7 @@ impl Default for FilmSettings {
             tilt_sensitivities: true,
             keep_fields: true,
             mirror_symmetry: true,
+            strict_lu_reuse_in_transients: false,
         }
     }
 }
@@ -371,12 +378,15 @@ pub struct FilmSolver {
 const FACTOR_OVER_SOLVE: f64 = 12.0;
 /// BiCGSTAB iteration limit before falling back to a fresh factorization.
 const KRYLOV_MAX: usize = 6;
-/// The same limit inside a bordered time step ([`FilmSolver::solve_step`]): a stale LU that
+/// The same limit inside a bordered time step ([`FilmSolver::solve_step`]) and, with
+/// [`FilmSettings::strict_lu_reuse_in_transients`], in every transient solve: a stale LU that
 /// does not solve the current Jacobian in one preconditioned iteration is refactored there.
 /// Longer Krylov runs saved factorizations but cost more than they saved, because the step
 /// also applies the LU once for the position sensitivities and a stale LU there costs extra
 /// bordered iterations (cycles at 8 × 64, 12 × 120 and 24 × 240 with limits 6, 4, 3, 2, 1:
-/// 1 was the fastest on all three, BENCHMARKS.md "Session 10").
+/// 1 was the fastest on all three, BENCHMARKS.md "Session 10"). In the coupled crank train
+/// (12 × 120, 4°, 1900 rpm) it cut the CPU time by 25 % against the steady limits
+/// (BENCHMARKS.md "Session 14").
 const STEP_KRYLOV_MAX: usize = 1;
 /// Inside a bordered time step the stale LU is tried only when no cell has changed branch
 /// since its factorization: with one iteration allowed, 197 of 231 attempts succeeded
@@ -1486,7 +1496,11 @@ impl FilmSolver {
             .filter(|(b, u)| **b != (**u >= 0.0))
             .count()
             * self.multiplicity();
-        let flip_limit = if self.in_step {
+        // Bordered time steps (and, when set, every transient solve) keep the stale LU only
+        // while nothing flipped and for one iteration.
+        let step_like = self.in_step
+            || (self.transient.is_some() && self.settings.strict_lu_reuse_in_transients);
+        let flip_limit = if step_like {
             STEP_MAX_FLIPS
         } else {
             self.flip_limit
@@ -1518,7 +1532,7 @@ impl FilmSolver {
             };
             let b = faer::MatRef::from_column_major_slice(&self.rhs[..n * ncols], n, ncols);
             let x = MatMut::from_column_major_slice_mut(&mut self.x[..n * ncols], n, ncols);
-            let krylov_max = if self.in_step {
+            let krylov_max = if step_like {
                 STEP_KRYLOV_MAX
             } else {
                 KRYLOV_MAX
