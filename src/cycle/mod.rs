@@ -348,78 +348,71 @@ pub fn run_cycles(
             };
             // The bordered step first; the nested position Newton (robust, slower) when it
             // fails, from the extrapolated and then from the last position.
-            // (An FE compliance goes to the nested Newton at once: its gap field is iterated
-            // around whole film solves, which the bordered step does not do.)
-            let bordered = if solver.has_fe_compliance() {
-                None
-            } else {
-                Some(solver.solve_step(w, guess, Some(inertia), scale, step_settings))
-            };
-            let (next, sol, its, fac) = match bordered.unwrap_or(Err(FilmError::NotConverged {
-                iterations: 0,
-                residual: f64::NAN,
-            })) {
-                Ok(o) => (o.state, o.solution, o.iterations, o.factorizations),
-                Err(e) => {
-                    if crate::film::tracing() && !solver.has_fe_compliance() {
-                        eprintln!("bordered step failed at {crank}°: {e}");
-                    }
-                    let eq = solve_force_balance_with_inertia(
-                        solver,
-                        load,
-                        guess,
-                        eq_settings,
-                        scale,
-                        inertia,
-                    )
-                    .or_else(|_| {
-                        solver.reset();
-                        solve_force_balance_with_inertia(
+            // (The bordered step refuses an FE compliance at once, whose gap field is iterated
+            // around whole film solves: such films go to the nested Newton.)
+            let (next, sol, its, fac) =
+                match solver.solve_step(w, guess, Some(inertia), scale, step_settings) {
+                    Ok(o) => (o.state, o.solution, o.iterations, o.factorizations),
+                    Err(e) => {
+                        if crate::film::tracing() && !solver.has_fe_compliance() {
+                            eprintln!("bordered step failed at {crank}°: {e}");
+                        }
+                        let eq = solve_force_balance_with_inertia(
                             solver,
                             load,
-                            state,
+                            guess,
                             eq_settings,
                             scale,
                             inertia,
                         )
-                    });
-                    if !solver.has_fe_compliance() {
-                        fallbacks += 1;
-                    }
-                    match eq {
-                        Ok(eq) => (eq.state, eq.solution, eq.iterations, eq.factorizations),
-                        Err(_) => {
-                            // Last resort: the same interval in sub-steps (the load moves
-                            // less per solve); they are accepted as they go.
-                            // Four sub-steps, then sixteen from the same old levels.
-                            let checkpoint = solver.transient_checkpoint();
-                            let mut tries = [4, 16].into_iter().map(|n| {
-                                if let Some(cp) = &checkpoint {
-                                    solver.restore_transient(cp);
-                                }
-                                solver.reset();
-                                substeps(
-                                    solver,
-                                    diagram,
-                                    (crank - settings.step_deg, settings.step_deg),
-                                    (dt, n),
-                                    state,
-                                    prev,
-                                    settings.journal_mass_kg,
-                                    scale,
-                                    step_settings,
-                                )
-                            });
-                            let first = tries.next().expect("two tries");
-                            let (st, sol, its) = first
-                                .or_else(|_| tries.next().expect("two tries"))
-                                .map_err(film_err(crank % 720.0, cycle))?;
-                            substepped = true;
-                            (st, sol, its, 0)
+                        .or_else(|_| {
+                            solver.reset();
+                            solve_force_balance_with_inertia(
+                                solver,
+                                load,
+                                state,
+                                eq_settings,
+                                scale,
+                                inertia,
+                            )
+                        });
+                        if !solver.has_fe_compliance() {
+                            fallbacks += 1;
+                        }
+                        match eq {
+                            Ok(eq) => (eq.state, eq.solution, eq.iterations, eq.factorizations),
+                            Err(_) => {
+                                // Last resort: the same interval in sub-steps (the load moves
+                                // less per solve); they are accepted as they go.
+                                // Four sub-steps, then sixteen from the same old levels.
+                                let checkpoint = solver.transient_checkpoint();
+                                let mut tries = [4, 16].into_iter().map(|n| {
+                                    if let Some(cp) = &checkpoint {
+                                        solver.restore_transient(cp);
+                                    }
+                                    solver.reset();
+                                    substeps(
+                                        solver,
+                                        diagram,
+                                        (crank - settings.step_deg, settings.step_deg),
+                                        (dt, n),
+                                        state,
+                                        prev,
+                                        settings.journal_mass_kg,
+                                        scale,
+                                        step_settings,
+                                    )
+                                });
+                                let first = tries.next().expect("two tries");
+                                let (st, sol, its) = first
+                                    .or_else(|_| tries.next().expect("two tries"))
+                                    .map_err(film_err(crank % 720.0, cycle))?;
+                                substepped = true;
+                                (st, sol, its, 0)
+                            }
                         }
                     }
-                }
-            };
+                };
             if !substepped {
                 solver.accept_step();
             }

@@ -33,7 +33,7 @@
 
 use super::ElasticError;
 use std::f64::consts::PI;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// A condensed FE compliance on a tensor grid of bore nodes (see the module docs).
 #[derive(Clone, Debug, PartialEq)]
@@ -534,16 +534,6 @@ fn read_matrix_market(path: &Path, n: usize) -> Result<Vec<f64>, ElasticError> {
         }
     }
     Ok(m)
-}
-
-/// Where a path in a study lives: relative paths from the study file's folder.
-pub fn resolve(base_dir: &Path, file: &str) -> PathBuf {
-    let p = Path::new(file);
-    if p.is_absolute() {
-        p.to_path_buf()
-    } else {
-        base_dir.join(p)
-    }
 }
 
 #[cfg(test)]

@@ -31,7 +31,7 @@
 //! - Linear elasticity, small displacements.
 
 mod fe;
-pub use fe::{resolve, CondensedCompliance, FeCompliance, Patch};
+pub use fe::{CondensedCompliance, FeCompliance, Patch};
 
 /// Errors of the compliance models: a datum out of its range.
 #[derive(Debug, thiserror::Error)]

@@ -960,21 +960,7 @@ impl FilmSolver {
                     // The tangent then corrects from the extrapolated state to `st`; an FE gap
                     // field follows the journal to the extrapolated state first.
                     if let Some(last) = self.tangent_state {
-                        let ds = [
-                            s_ex.ex_m - last.ex_m,
-                            s_ex.ey_m - last.ey_m,
-                            s_ex.tilt_x - last.tilt_x,
-                            s_ex.tilt_y - last.tilt_y,
-                        ];
-                        let n = self.u.len();
-                        if !self.nl_tangent.is_empty() {
-                            for (col, d) in ds.iter().enumerate().take(self.tangent_cols) {
-                                let t = &self.nl_tangent[col * n..(col + 1) * n];
-                                for (x, dt) in self.nl_delta.iter_mut().zip(t) {
-                                    *x += dt * d;
-                                }
-                            }
-                        }
+                        self.move_nl_delta(&state_difference(&s_ex, &last));
                         self.tangent_state = Some(s_ex);
                     }
                 }
@@ -1027,29 +1013,33 @@ impl FilmSolver {
             return;
         };
         let n = self.u.len();
-        let ds = [
-            st.ex_m - last.ex_m,
-            st.ey_m - last.ey_m,
-            st.tilt_x - last.tilt_x,
-            st.tilt_y - last.tilt_y,
-        ];
+        let ds = state_difference(st, &last);
         for (col, d) in ds.iter().enumerate().take(self.tangent_cols) {
             if *d != 0.0 {
                 let t = &self.tangent[col * n..(col + 1) * n];
                 for (u, dt) in self.u.iter_mut().zip(t) {
                     *u += dt * d;
                 }
-                if !self.nl_tangent.is_empty() {
-                    let t = &self.nl_tangent[col * n..(col + 1) * n];
-                    for (x, dt) in self.nl_delta.iter_mut().zip(t) {
-                        *x += dt * d;
-                    }
-                }
             }
         }
+        self.move_nl_delta(&ds);
         for c in 0..n {
             if self.is_supply[c] {
                 self.u[c] = self.supply[c];
+            }
+        }
+    }
+
+    /// Moves an FE gap field δ_nl with the journal by its tangent: δ_nl += (dδ_nl/ds)·ds.
+    fn move_nl_delta(&mut self, ds: &[f64; 4]) {
+        if self.nl_tangent.is_empty() {
+            return;
+        }
+        let n = self.u.len();
+        for (col, d) in ds.iter().enumerate().take(self.tangent_cols) {
+            let t = &self.nl_tangent[col * n..(col + 1) * n];
+            for (x, dt) in self.nl_delta.iter_mut().zip(t) {
+                *x += dt * d;
             }
         }
     }
@@ -2250,6 +2240,12 @@ impl FilmSolver {
     pub fn reference_pressure_pa(&self) -> f64 {
         self.p_ref
     }
+}
+
+/// a − b over the journal state [e_x, e_y, γ_x, γ_y].
+fn state_difference(a: &JournalState, b: &JournalState) -> [f64; 4] {
+    let (a, b) = (a.to_array(), b.to_array());
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2], a[3] - b[3]]
 }
 
 /// Whether the problem is mirror-symmetric about the mid-plane for an aligned journal: an even

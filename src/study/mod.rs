@@ -459,6 +459,14 @@ impl Study {
         Ok(s)
     }
 
+    /// A file named in the study: relative paths are the study file's folder's.
+    fn study_path(&self, file: impl AsRef<Path>) -> PathBuf {
+        let file = file.as_ref();
+        self.origin
+            .parent()
+            .map_or_else(|| file.to_path_buf(), |d| d.join(file))
+    }
+
     /// Reads the FE compliance files of `[main_bearings]` and of its overrides, if named.
     fn load_fe_compliance(&mut self) -> Result<(), StudyError> {
         let b = &self.main_bearings;
@@ -513,11 +521,7 @@ impl Study {
                 ))
             }
         };
-        let dir = self.origin.parent().unwrap_or(Path::new("."));
-        let (np, mp) = (
-            crate::elastic::resolve(dir, nodes),
-            crate::elastic::resolve(dir, matrix),
-        );
+        let (np, mp) = (self.study_path(nodes), self.study_path(matrix));
         // µm/kN → m/N.
         let fe = FeCompliance::from_files(&np, &mp, 1e-9).map_err(|e| {
             self.invalid(
@@ -885,10 +889,7 @@ impl Study {
     pub fn pressure_trace(&self, c: &Condition) -> Result<PressureTrace, StudyError> {
         let engine = self.engine();
         if let Some(p) = &c.pressure_trace {
-            let path = self
-                .origin
-                .parent()
-                .map_or_else(|| p.clone(), |d| d.join(p));
+            let path = self.study_path(p);
             return PressureTrace::from_csv(&path).map_err(|e| StudyError::Invalid {
                 path: self.origin.display().to_string(),
                 field: format!("condition `{}`.pressure_trace", c.name),
