@@ -37,7 +37,7 @@ fn film_matrix(nz: usize, nc: usize) -> SparseColMat<usize, f64> {
 fn lu(c: &mut Criterion) {
     let mut g = c.benchmark_group("faer_lu");
     g.sample_size(30);
-    for (nz, nc) in [(24, 240), (12, 120)] {
+    for (nz, nc) in [(24, 240), (12, 240), (12, 120), (8, 64)] {
         let a = film_matrix(nz, nc);
         for (name, thr) in [
             ("supernodal", SupernodalThreshold::FORCE_SUPERNODAL),
@@ -99,5 +99,57 @@ fn lu(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, lu);
+/// The film's structured LU ([`lubeopt::film::BandLu`]) on the same matrices, on the film's
+/// own pattern: 24 × 240 full grid, its 12 × 240 mirror half, and the coarse grids.
+fn band(c: &mut Criterion) {
+    let mut g = c.benchmark_group("band_lu");
+    g.sample_size(30);
+    for (nz, nc) in [(24, 240), (12, 240), (12, 120), (8, 64)] {
+        let pattern = lubeopt::film::FilmPattern::new(lubeopt::film::Grid {
+            n_axial: nz,
+            n_circ: nc,
+        })
+        .unwrap();
+        let a = film_matrix(nz, nc);
+        // The same matrix on the pattern's slots (both are sorted compressed columns).
+        let sym = pattern.symbolic();
+        let mut values = vec![0.0; pattern.nnz()];
+        for col in 0..nz * nc {
+            let rows = sym.row_idx_of_col_raw(col);
+            let range = sym.col_range(col);
+            for (slot, &r) in range.zip(rows) {
+                values[slot] = a.as_ref().get(r, col).copied().unwrap_or(0.0);
+            }
+        }
+        // And as a film has it: the second half of the ring cavitated (upwind Couette
+        // columns: the diagonal and the downstream cell only), where the ring can be cut.
+        let mut cavitated = values.clone();
+        for col in nz * nc / 2..nz * nc {
+            let downstream = (col + nz) % (nz * nc);
+            for (slot, &r) in sym.col_range(col).zip(sym.row_idx_of_col_raw(col)) {
+                cavitated[slot] = match r {
+                    r if r == col => 1.2,
+                    r if r == downstream => -1.0,
+                    _ => 0.0,
+                };
+            }
+        }
+        for (name, v) in [("", &values), ("_cavitated", &cavitated)] {
+            let mut lu = lubeopt::film::BandLu::default();
+            g.bench_function(format!("{nz}x{nc}{name}_numeric"), |b| {
+                b.iter(|| lu.factorize(&pattern, black_box(v)).unwrap())
+            });
+            let mut x = vec![1.0; nz * nc];
+            g.bench_function(format!("{nz}x{nc}{name}_solve"), |b| {
+                b.iter(|| {
+                    lu.solve_in_place(&mut x);
+                    black_box(&x);
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, lu, band);
 criterion_main!(benches);

@@ -100,11 +100,12 @@ impl Precond<f64> for ScratchOnly<'_> {
     }
 }
 
-/// Solves `a·x = b` by BiCGSTAB right-preconditioned with `precond`; `x` starts at zero.
+/// Solves `a·x = b` by BiCGSTAB right-preconditioned with `precond` (faer's sparse LU or the
+/// film's band LU, [`super::band::BandPrecond`]); `x` starts at zero.
 /// Returns the iteration count, or `None` if the tolerance was not reached in `max_iters`.
 pub(crate) fn preconditioned_solve(
     a: SparseColMatRef<'_, usize, f64>,
-    precond: LuPrecond<'_>,
+    precond: impl Precond<f64>,
     b: MatRef<'_, f64>,
     x: MatMut<'_, f64>,
     rel_tolerance: f64,

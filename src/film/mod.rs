@@ -57,8 +57,11 @@
 //! M-matrix (Poiseuille columns in the full film, upwind transport columns in the cavitated
 //! zone), so the iteration is the primal–dual active-set method for an M-matrix
 //! complementarity problem and terminates once the cavitation set stops changing. Each
-//! iteration is one numeric sparse LU (faer, supernodal) on a symbolic factorization computed
-//! once per grid ([`FilmPattern`]).
+//! iteration is one numeric LU of that Jacobian: by default the band LU of [`BandLu`] (the
+//! ring of cells cut where the film is cavitated across the width, no pivoting, which the
+//! column diagonal dominance of the Jacobian allows), else faer's supernodal sparse LU on a
+//! symbolic factorization computed once per grid ([`FilmPattern`]), which also takes over
+//! whenever the band LU refuses a pivot.
 //!
 //! # Transient solves
 //!
@@ -99,6 +102,7 @@
 //! the half grid are in the [`FilmSolver`] docs). Half the unknowns: each numeric LU costs
 //! about 2.4× less (BENCHMARKS.md, session 12).
 
+mod band;
 mod chart;
 mod coefficients;
 mod equilibrium;
@@ -108,6 +112,7 @@ mod pattern;
 mod solution;
 mod solver;
 
+pub use band::{BandLu, BandRefusal};
 pub use chart::{chart_point, chart_problem, chart_quantities, ChartPoint};
 pub use equilibrium::{
     solve_equilibrium, solve_force_balance, solve_force_balance_with_inertia,

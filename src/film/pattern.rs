@@ -115,6 +115,11 @@ impl FilmPattern {
         self.grid
     }
 
+    /// The Jacobian's sparsity pattern (compressed columns; the solver's values follow it).
+    pub fn symbolic(&self) -> faer::sparse::SymbolicSparseColMatRef<'_, usize> {
+        self.symbolic.as_ref()
+    }
+
     /// Number of stored entries of the Jacobian.
     pub fn nnz(&self) -> usize {
         self.symbolic.row_idx().len()

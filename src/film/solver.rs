@@ -1,5 +1,6 @@
 //! The film solver: workspace, semismooth Newton on the universal p–θ variable, outputs.
 
+use super::band::{BandLu, BandPrecond};
 use super::coefficients::CoefficientTable;
 use super::krylov::{self, LuPrecond};
 use super::pattern::{FilmPattern, JM, JP, KM, KP, NONE, SELF};
@@ -44,6 +45,11 @@ pub struct FilmSettings {
     /// CPU per coupled run (BENCHMARKS.md, session 14). Off for the single-bearing cycle's
     /// nested fallback, whose position Newton it made fail on coarse grids.
     pub strict_lu_reuse_in_transients: bool,
+    /// Factor the Jacobian with the film's band LU ([`super::band`]: the ring of cells cut
+    /// where the film is cavitated across the width, 3–5× cheaper than faer's sparse LU on
+    /// these grids, BENCHMARKS.md session 15); faer's partial-pivoting sparse LU when off,
+    /// and whenever the band LU refuses a pivot.
+    pub structured_lu: bool,
 }
 
 impl Default for FilmSettings {
@@ -56,6 +62,7 @@ impl Default for FilmSettings {
             keep_fields: true,
             mirror_symmetry: true,
             strict_lu_reuse_in_transients: false,
+            structured_lu: true,
         }
     }
 }
@@ -342,9 +349,16 @@ pub struct FilmSolver {
     rhs: Vec<f64>,
     x: Vec<f64>,
     lu: NumericLu<usize, f64>,
+    /// The band factors, and whether they (not `lu`) hold the current factorization.
+    band: BandLu,
+    lu_is_band: bool,
     /// Mirror half: the factors of the odd (antisymmetric) Jacobian for the tilt columns of
-    /// the sensitivities, and its values.
+    /// the sensitivities (band or sparse, as for `lu`), and its values.
     lu_odd: NumericLu<usize, f64>,
+    band_odd: BandLu,
+    lu_odd_is_band: bool,
+    /// Numeric factorizations since the workspace was built: band, sparse (faer).
+    lu_counts: [usize; 2],
     values_odd: Vec<f64>,
     mem: MemBuffer,
     kmem: MemBuffer,
@@ -376,6 +390,9 @@ pub struct FilmSolver {
 /// Measured cost of a numeric factorization in units of one triangular solve pair at the
 /// default grid (5.5 ms / 0.45 ms on the reference machine, BENCHMARKS.md).
 const FACTOR_OVER_SOLVE: f64 = 12.0;
+/// The same for the band LU ([`super::band`]): 0.39 ms / 0.058 ms on the 12 × 240 mirror half
+/// with a cavitated sector (`cargo bench --bench sparse_lu -- band_lu`).
+const BAND_FACTOR_OVER_SOLVE: f64 = 6.0;
 /// BiCGSTAB iteration limit before falling back to a fresh factorization.
 const KRYLOV_MAX: usize = 6;
 /// The same limit inside a bordered time step ([`FilmSolver::solve_step`]) and, with
@@ -407,6 +424,35 @@ const RHS_COLS: usize = 5;
 /// Cells that may have changed branch since the LU was computed for it to be reused.
 const MAX_FLIPS_FOR_REUSE: usize = 24;
 
+/// Factors `values` (on `pattern`) into the band LU when `band_first` and it accepts them,
+/// else into faer's sparse LU; counts the factorization in `counts` ([band, sparse]) and
+/// says whether the band LU holds it.
+fn factor(
+    band_first: bool,
+    pattern: &FilmPattern,
+    values: &[f64],
+    (band, sparse): (&mut BandLu, &mut NumericLu<usize, f64>),
+    mem: &mut MemBuffer,
+    counts: &mut [usize; 2],
+) -> Result<bool, FilmError> {
+    let is_band = band_first && band.factorize(pattern, values).is_ok();
+    counts[usize::from(!is_band)] += 1;
+    if !is_band {
+        let a = SparseColMatRef::new(pattern.symbolic.as_ref(), values);
+        pattern
+            .lu_symbolic
+            .factorize_numeric_lu(
+                sparse,
+                a,
+                Par::Seq,
+                MemStack::new(mem),
+                Spec::<PartialPivLuParams, f64>::default(),
+            )
+            .map_err(|e| FilmError::Factorization(format!("{e:?}")))?;
+    }
+    Ok(is_band)
+}
+
 impl FilmSolver {
     /// Validates the problem and builds a workspace on `pattern` (which must be for the
     /// problem's grid).
@@ -437,6 +483,12 @@ impl FilmSolver {
     /// beyond the rigid clearance circle the journal may sit, since the shell recedes.
     pub fn elastic_opening_m(&self) -> f64 {
         self.delta_total.iter().fold(0.0f64, |a, &b| a.max(b))
+    }
+
+    /// Numeric factorizations of this workspace so far (its coarse-grid start not counted):
+    /// `[band, sparse]`, the second being faer's LU (the band LU off, or refused).
+    pub fn lu_counts(&self) -> [usize; 2] {
+        self.lu_counts
     }
 
     /// True while this workspace solves on the axial half grid (mirror symmetry).
@@ -750,7 +802,12 @@ impl FilmSolver {
             rhs: vec![0.0; RHS_COLS * n],
             x: vec![0.0; RHS_COLS * n],
             lu: NumericLu::new(),
+            band: BandLu::default(),
+            lu_is_band: false,
             lu_odd: NumericLu::new(),
+            band_odd: BandLu::default(),
+            lu_odd_is_band: false,
+            lu_counts: [0, 0],
             values_odd: Vec::new(),
             mem: MemBuffer::new(req),
             kmem: MemBuffer::new(kreq),
@@ -1205,47 +1262,58 @@ impl FilmSolver {
         let gap = |cos: f64, sin: f64, z: f64| {
             c - (st.ex_m + st.tilt_x * z) * cos - (st.ey_m + st.tilt_y * z) * sin
         };
+        // Every array this loop reads or writes, borrowed once (the loop is a fifth of a
+        // transient step's time; through `self` each access reloads pointers and lengths).
+        let contact = &self.problem.contact;
+        let (cos_c, sin_c, cos_f, sin_f) = (&self.cos_c, &self.sin_c, &self.cos_f, &self.sin_f);
+        let (z_c, z_f) = (&self.z_c[..nz], &self.z_f[..=nz]);
+        let (th_face_factor, z_face_factor) = (&self.th_face_factor, &self.z_face_factor);
+        let mirror_face = self.mirror_face;
+        let h_cell = &mut self.h_cell[..];
+        let (pa_cell, dpa_cell) = (&mut self.pa_cell[..], &mut self.dpa_cell[..]);
+        let (ht_cell, dht_cell) = (&mut self.ht_cell[..], &mut self.dht_cell[..]);
+        let (t_th, a_th) = (&mut self.t_th[..], &mut self.a_th[..]);
+        let (dt_th, da_th) = (&mut self.dt_th[..], &mut self.da_th[..]);
+        let (t_z, dt_z, t_mid) = (&mut self.t_z[..], &mut self.dt_z[..], &mut self.t_mid[..]);
         for j in 0..nc {
-            let (cc, sc) = (self.cos_c[j], self.sin_c[j]);
-            let (cf, sf) = (self.cos_f[j], self.sin_f[j]);
-            let t_scale = self.th_face_factor[j] * d_zeta / d_theta;
+            let (cc, sc) = (cos_c[j], sin_c[j]);
+            let (cf, sf) = (cos_f[j], sin_f[j]);
+            let t_scale = th_face_factor[j] * d_zeta / d_theta;
             let jp = (j + 1) % nc;
-            for k in 0..nz {
+            for (k, &z) in z_c.iter().enumerate() {
                 let idx = j * nz + k;
-                let z = self.z_c[k];
                 let dcell = delta.map_or(0.0, |d| d[idx]);
                 let h = gap(cc, sc, z) + dcell;
-                self.h_cell[idx] = h;
-                let (pa, dpa) = self.problem.contact.pressure_and_derivative(h, sigma);
-                self.pa_cell[idx] = pa;
-                self.dpa_cell[idx] = dpa;
+                h_cell[idx] = h;
+                let (pa, dpa) = contact.pressure_and_derivative(h, sigma);
+                pa_cell[idx] = pa;
+                dpa_cell[idx] = dpa;
                 let cc_h = table.eval(h);
-                self.ht_cell[idx] = cc_h.ht;
-                self.dht_cell[idx] = cc_h.dht;
+                ht_cell[idx] = cc_h.ht;
+                dht_cell[idx] = cc_h.dht;
                 h_min = h_min.min(h);
                 // θ-face j+½: deformation interpolated from the two cells.
                 let dface = delta.map_or(0.0, |d| 0.5 * (d[idx] + d[jp * nz + k]));
                 let hf = gap(cf, sf, z) + dface;
                 let cf = table.eval(hf);
-                self.t_th[idx] = cf.kx * t_scale;
-                self.a_th[idx] = s_speed * d_zeta * cf.hc;
-                self.dt_th[idx] = cf.dkx * t_scale;
-                self.da_th[idx] = s_speed * d_zeta * cf.dhc;
+                t_th[idx] = cf.kx * t_scale;
+                a_th[idx] = s_speed * d_zeta * cf.hc;
+                dt_th[idx] = cf.dkx * t_scale;
+                da_th[idx] = s_speed * d_zeta * cf.dhc;
             }
-            for kf in 0..=nz {
+            for (kf, &z) in z_f.iter().enumerate() {
                 let idx = j * (nz + 1) + kf;
-                if kf == nz && self.mirror_face {
+                if kf == nz && mirror_face {
                     // The mid-plane symmetry face: no flux, like a closed wall (the struct's
                     // docs). Every face term of the residual, Jacobian and sensitivities
                     // carries t_z or dt_z, so this is the whole boundary condition. The full
                     // grid's interior-face value is kept for the odd system.
-                    self.t_z[idx] = 0.0;
-                    self.dt_z[idx] = 0.0;
-                    let hf = gap(cc, sc, self.z_f[kf]) + delta.map_or(0.0, |d| d[j * nz + nz - 1]);
-                    self.t_mid[j] = table.eval(hf).kz * d_theta / d_zeta;
+                    t_z[idx] = 0.0;
+                    dt_z[idx] = 0.0;
+                    let hf = gap(cc, sc, z) + delta.map_or(0.0, |d| d[j * nz + nz - 1]);
+                    t_mid[j] = table.eval(hf).kz * d_theta / d_zeta;
                     continue;
                 }
-                let z = self.z_f[kf];
                 let (dface, edge) = if kf == 0 {
                     (delta.map_or(0.0, |d| d[j * nz]), 2.0)
                 } else if kf == nz {
@@ -1258,9 +1326,9 @@ impl FilmSolver {
                 };
                 let hf = gap(cc, sc, z) + dface;
                 let cf = table.eval(hf);
-                let edge = edge * self.z_face_factor[kf];
-                self.t_z[idx] = edge * cf.kz * d_theta / d_zeta;
-                self.dt_z[idx] = edge * cf.dkz * d_theta / d_zeta;
+                let edge = edge * z_face_factor[kf];
+                t_z[idx] = edge * cf.kz * d_theta / d_zeta;
+                dt_z[idx] = edge * cf.dkz * d_theta / d_zeta;
             }
         }
         if sigma == 0.0 && h_min <= 0.0 {
@@ -1444,17 +1512,14 @@ impl FilmSolver {
 
     fn factorize(&mut self) -> Result<(), FilmError> {
         let _t = Trace::new("factorize", self.u.len());
-        let a = SparseColMatRef::new(self.pattern.symbolic.as_ref(), &self.values);
-        self.pattern
-            .lu_symbolic
-            .factorize_numeric_lu(
-                &mut self.lu,
-                a,
-                Par::Seq,
-                MemStack::new(&mut self.mem),
-                Spec::<PartialPivLuParams, f64>::default(),
-            )
-            .map_err(|e| FilmError::Factorization(format!("{e:?}")))?;
+        self.lu_is_band = factor(
+            self.settings.structured_lu,
+            &self.pattern,
+            &self.values,
+            (&mut self.band, &mut self.lu),
+            &mut self.mem,
+            &mut self.lu_counts,
+        )?;
         self.factorizations += 1;
         self.lu_ready = true;
         self.lu_values.copy_from_slice(&self.values);
@@ -1510,16 +1575,14 @@ impl FilmSolver {
         // a refactorization costs FACTOR_OVER_SOLVE plus one per column.
         let expected_its = self.krylov_estimate.max(1.0);
         let krylov_cost = 2.0 * expected_its * ncols as f64;
-        let refactor_cost = FACTOR_OVER_SOLVE + ncols as f64;
+        let factor_cost = if self.lu_is_band {
+            BAND_FACTOR_OVER_SOLVE
+        } else {
+            FACTOR_OVER_SOLVE
+        };
+        let refactor_cost = factor_cost + ncols as f64;
         if reusable && krylov_cost < refactor_cost {
             let a = SparseColMatRef::new(self.pattern.symbolic.as_ref(), &self.values);
-            let precond = LuPrecond {
-                lu: faer::sparse::linalg::lu::LuRef::new_unchecked(
-                    &self.pattern.lu_symbolic,
-                    &self.lu,
-                ),
-                symbolic: &self.pattern.lu_symbolic,
-            };
             let b = faer::MatRef::from_column_major_slice(&self.rhs[..n * ncols], n, ncols);
             let x = MatMut::from_column_major_slice_mut(&mut self.x[..n * ncols], n, ncols);
             let krylov_max = if step_like {
@@ -1529,15 +1592,20 @@ impl FilmSolver {
             };
             let max_its =
                 ((refactor_cost / (2.0 * ncols as f64)).ceil() as usize).clamp(1, krylov_max);
-            let its = krylov::preconditioned_solve(
-                a,
-                precond,
-                b,
-                x,
-                rel_tolerance,
-                max_its,
-                MemStack::new(&mut self.kmem),
-            );
+            let stack = MemStack::new(&mut self.kmem);
+            let its = if self.lu_is_band {
+                let precond = BandPrecond(&self.band);
+                krylov::preconditioned_solve(a, precond, b, x, rel_tolerance, max_its, stack)
+            } else {
+                let precond = LuPrecond {
+                    lu: faer::sparse::linalg::lu::LuRef::new_unchecked(
+                        &self.pattern.lu_symbolic,
+                        &self.lu,
+                    ),
+                    symbolic: &self.pattern.lu_symbolic,
+                };
+                krylov::preconditioned_solve(a, precond, b, x, rel_tolerance, max_its, stack)
+            };
             if let Some(its) = its {
                 self.krylov_iterations += its;
                 self.krylov_estimate = 0.5 * (self.krylov_estimate + its as f64);
@@ -1558,9 +1626,13 @@ impl FilmSolver {
     fn lu_solve(&mut self, ncols: usize) {
         let _t = Trace::new("lu_solve", self.u.len());
         let n = self.u.len();
+        let rhs = MatMut::from_column_major_slice_mut(&mut self.rhs[..n * ncols], n, ncols);
+        if self.lu_is_band {
+            self.band.solve_columns(rhs);
+            return;
+        }
         let lu =
             faer::sparse::linalg::lu::LuRef::new_unchecked(&self.pattern.lu_symbolic, &self.lu);
-        let rhs = MatMut::from_column_major_slice_mut(&mut self.rhs[..n * ncols], n, ncols);
         lu.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut self.mem));
     }
 
@@ -2091,25 +2163,26 @@ impl FilmSolver {
                 self.values_odd[self.pattern.slots[c][SELF]] += 2.0 * self.t_mid[j];
             }
         }
-        let a = SparseColMatRef::new(self.pattern.symbolic.as_ref(), &self.values_odd);
-        self.pattern
-            .lu_symbolic
-            .factorize_numeric_lu(
-                &mut self.lu_odd,
-                a,
-                Par::Seq,
-                MemStack::new(&mut self.mem),
-                Spec::<PartialPivLuParams, f64>::default(),
-            )
-            .map_err(|e| FilmError::Factorization(format!("{e:?}")))?;
+        self.lu_odd_is_band = factor(
+            self.settings.structured_lu,
+            &self.pattern,
+            &self.values_odd,
+            (&mut self.band_odd, &mut self.lu_odd),
+            &mut self.mem,
+            &mut self.lu_counts,
+        )?;
         self.factorizations += 1;
-        let lu =
-            faer::sparse::linalg::lu::LuRef::new_unchecked(&self.pattern.lu_symbolic, &self.lu_odd);
         let rhs = MatMut::from_column_major_slice_mut(
             &mut self.rhs[offset..offset + n * ncols],
             n,
             ncols,
         );
+        if self.lu_odd_is_band {
+            self.band_odd.solve_columns(rhs);
+            return Ok(());
+        }
+        let lu =
+            faer::sparse::linalg::lu::LuRef::new_unchecked(&self.pattern.lu_symbolic, &self.lu_odd);
         lu.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut self.mem));
         Ok(())
     }

@@ -166,7 +166,13 @@ pub fn gaussian_cdf(x: f64) -> f64 {
 /// Standard normal density φ(x) = exp(−x²/2)/√(2π).
 #[inline]
 pub(crate) fn gaussian_pdf(x: f64) -> f64 {
-    FRAC_1_SQRT_2PI * (-0.5 * x * x).exp()
+    let a = -0.5 * x * x;
+    // Below −746 exp is exactly 0, but libm reaches that through its slow underflow path
+    // (errno): most film cells sit at h/σ ≫ 40, where the asperity pressure is this zero.
+    if a < -746.0 {
+        return 0.0;
+    }
+    FRAC_1_SQRT_2PI * a.exp()
 }
 
 /// Cubic smoothstep s(t) = t²(3 − 2t) on [0, 1], clamped outside; C¹ with s'(0) = s'(1) = 0.
@@ -280,6 +286,20 @@ pub(crate) fn integrate<F: Fn(f64) -> f64>(f: F, breakpoints: &[f64], rel_tol: f
 #[allow(clippy::excessive_precision)] // reference values quoted at full published precision
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_density_shortcut_changes_nothing() {
+        // The cut-off sits where exp itself returns exactly 0.
+        assert_eq!((-746.0f64).exp(), 0.0);
+        for i in 0..2000 {
+            let x = 30.0 + 0.005 * i as f64;
+            assert_eq!(
+                gaussian_pdf(x),
+                FRAC_1_SQRT_2PI * (-0.5 * x * x).exp(),
+                "x = {x}"
+            );
+        }
+    }
 
     /// erf by the positive-term series erf(x) = (2/√π)·exp(−x²)·Σ 2ⁿx²ⁿ⁺¹/(1·3···(2n+1)):
     /// no cancellation, independent of Cody's coefficients.

@@ -1,0 +1,552 @@
+//! LU of the film Jacobian that uses its structure.
+//!
+//! Cells are numbered axial-fastest (`c = j·n_axial + k`, [`super::FilmPattern`]), so the
+//! 5-point matrix is a band of half-width `n_axial` (the θ-neighbours), closed into a ring by
+//! the periodic wrap between the first and the last column of cells. The last column of cells
+//! is kept as a dense border ("arrow" form): an LU of the band without pivoting, the Schur
+//! complement on the border, and a dense LU with partial pivoting of that (nalgebra). It costs
+//! about 4·n_axial²·cells multiply-adds, all in contiguous loops of length n_axial, where faer's
+//! general sparse LU (COLAMD ordering, supernodal) spends most of its time in bookkeeping on
+//! this small, narrow matrix (BENCHMARKS.md, session 15).
+//!
+//! No pivoting in the band: the generalised Jacobian of the film is column diagonally
+//! dominant (pressurised columns: Poiseuille conductances that sum to the diagonal, plus the
+//! edge conductance; cavitated columns: the upwind Couette transport and the storage term;
+//! feed cells: identity rows), and Gaussian elimination without pivoting is stable on such
+//! matrices. An elastic shell perturbs the diagonal; a pivot below [`PIVOT_FLOOR`] of its
+//! column's largest entry refuses the factorization, and the caller then uses faer's
+//! partial-pivoting LU.
+//!
+//! This module knows the pattern only (sizes and the CSC slots), not the physics.
+
+use super::pattern::{FilmPattern, JM, NONE};
+use faer::dyn_stack::{MemStack, StackReq};
+use faer::matrix_free::{LinOp, Precond};
+use faer::{MatMut, MatRef, Par};
+use nalgebra::{DMatrix, DVectorViewMut};
+
+/// Smallest accepted pivot, relative to the largest entry of its column in the matrix.
+pub const PIVOT_FLOOR: f64 = 1e-12;
+
+/// Why a band factorization was refused.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BandRefusal {
+    /// The pattern is not a ring of at least three columns of cells.
+    Shape,
+    /// A pivot (cell index) fell below [`PIVOT_FLOOR`] of its column.
+    SmallPivot(usize),
+    /// The border's Schur complement is singular.
+    SingularBorder,
+}
+
+/// The factors (see the module docs). Entry (i, col) of the band part is stored at
+/// `band[i·w + col + nz − i]`, `w = 2·nz + 1`.
+#[derive(Debug, Clone, Default)]
+pub struct BandLu {
+    /// Half-bandwidth and border size: cells per column of cells.
+    nz: usize,
+    /// Unknowns in the band part (all but the border column of cells).
+    m: usize,
+    /// The ring is cut before column of cells B + 1: cell c is unknown (c − shift) mod n, so
+    /// that B is the border.
+    shift: usize,
+    /// First band column with an entry in a border row (the border rows fill from there).
+    bottom_first: usize,
+    /// Band part: unit lower factor below the diagonal, upper factor on and above it.
+    band: Vec<f64>,
+    /// Band rows × border columns (m × nz, row-major): the upper factor's border.
+    right: Vec<f64>,
+    /// Border rows × band columns (nz × m, row-major): the lower factor's border.
+    bottom: Vec<f64>,
+    /// Reciprocal pivots of the band part.
+    inv_pivot: Vec<f64>,
+    /// Largest entry per column of the matrix (pivot check).
+    col_max: Vec<f64>,
+    /// Border Schur complement, assembled dense (nz × nz, row-major), then factored.
+    corner: Vec<f64>,
+    corner_lu: Option<nalgebra::linalg::LU<f64, nalgebra::Dyn, nalgebra::Dyn>>,
+    /// Copies of the factors laid out for column-oriented substitution (contiguous axpys):
+    /// `lower_t[i·nz + d]` = L(i+1+d, i), `upper_t[i·nz + e]` = U(i−nz+e, i) (m × nz), and
+    /// `right_t[b·m + i]` = `right[i·nz + b]` (nz × m).
+    lower_t: Vec<f64>,
+    upper_t: Vec<f64>,
+    right_t: Vec<f64>,
+}
+
+impl BandLu {
+    /// Number of unknowns of the current factors.
+    pub fn dim(&self) -> usize {
+        self.m + self.nz
+    }
+
+    /// Factors the matrix with `pattern`'s structure and CSC `values` (in the order of
+    /// [`FilmPattern::symbolic`]).
+    pub fn factorize(&mut self, pattern: &FilmPattern, values: &[f64]) -> Result<(), BandRefusal> {
+        let (nz, nc) = (pattern.grid.n_axial, pattern.grid.n_circ);
+        self.corner_lu = None;
+        if nc < 3 || nz == 0 {
+            return Err(BandRefusal::Shape);
+        }
+        let n = nz * nc;
+        let m = n - nz;
+        let w = 2 * nz + 1;
+        self.nz = nz;
+        self.m = m;
+        let reset = |v: &mut Vec<f64>, len: usize| {
+            v.clear();
+            v.resize(len, 0.0);
+        };
+        // Where to cut the ring: before a column of cells on whose unknowns the column
+        // upstream of it does not depend (fully cavitated: there the θ-flux is the upwind
+        // Couette term alone), so the border rows couple to the band's last block only and do
+        // not fill; the border columns always do (their Couette flux feeds the next block).
+        // Without such a column: the natural cut, with both borders filling (twice the work).
+        let cut = (0..nc).find(|&b| {
+            let next = (b + 1) % nc;
+            (0..nz).all(|k| values[pattern.slots[next * nz + k][JM]] == 0.0)
+        });
+        let shift = ((cut.unwrap_or(nc - 1) + 1) % nc) * nz;
+        self.shift = shift;
+        // Border rows are read from this column on; with a cut they are zero before it.
+        let bottom_from = if cut.is_some() { m - nz } else { 0 };
+        reset(&mut self.band, m * w);
+        reset(&mut self.right, m * nz);
+        self.bottom.resize(nz * m, 0.0);
+        for a in 0..nz {
+            self.bottom[a * m + bottom_from..(a + 1) * m].fill(0.0);
+        }
+        reset(&mut self.corner, nz * nz);
+        reset(&mut self.inv_pivot, m);
+        reset(&mut self.col_max, n);
+        // Every entry of these that a substitution reads is written by the elimination.
+        for v in [&mut self.lower_t, &mut self.upper_t, &mut self.right_t] {
+            v.resize(m * nz, 0.0);
+        }
+        let mut bottom_first = m;
+        for c0 in 0..n {
+            let c = (c0 + n - shift) % n;
+            for d in 0..5 {
+                let r0 = pattern.neighbours[c0][d];
+                if r0 == NONE {
+                    continue;
+                }
+                let r = (r0 + n - shift) % n;
+                let v = values[pattern.slots[c0][d]];
+                self.col_max[c] = self.col_max[c].max(v.abs());
+                match (r < m, c < m) {
+                    (true, true) => self.band[r * w + c + nz - r] = v,
+                    (true, false) => self.right[r * nz + c - m] = v,
+                    // (Zero by the choice of the cut where c < bottom_from.)
+                    (false, true) if c >= bottom_from => {
+                        self.bottom[(r - m) * m + c] = v;
+                        if v != 0.0 {
+                            bottom_first = bottom_first.min(c);
+                        }
+                    }
+                    (false, true) => debug_assert_eq!(v, 0.0),
+                    (false, false) => self.corner[(r - m) * nz + c - m] = v,
+                }
+            }
+        }
+        self.bottom_first = bottom_first;
+        let parts = Parts {
+            nz,
+            m,
+            bottom_first,
+            lower_t: &mut self.lower_t,
+            upper_t: &mut self.upper_t,
+            right_t: &mut self.right_t,
+            band: &mut self.band,
+            right: &mut self.right,
+            bottom: &mut self.bottom,
+            inv_pivot: &mut self.inv_pivot,
+            col_max: &self.col_max,
+            corner: &mut self.corner,
+        };
+        #[cfg(target_arch = "x86_64")]
+        let eliminated = if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            unsafe { eliminate_avx2(parts) }
+        } else {
+            eliminate(parts)
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let eliminated = eliminate(parts);
+        // Name the cell in the caller's numbering.
+        eliminated.map_err(|e| match e {
+            BandRefusal::SmallPivot(i) => BandRefusal::SmallPivot((i + shift) % n),
+            e => e,
+        })?;
+        let lu = DMatrix::from_row_slice(nz, nz, &self.corner).lu();
+        if !lu.is_invertible() {
+            return Err(BandRefusal::SingularBorder);
+        }
+        self.corner_lu = Some(lu);
+        Ok(())
+    }
+
+    /// Solves A·x = b in place for one right-hand side of length [`BandLu::dim`].
+    pub fn solve_in_place(&self, b: &mut [f64]) {
+        b.rotate_left(self.shift);
+        #[cfg(target_arch = "x86_64")]
+        let done = if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            unsafe { self.substitute_avx2(b) };
+            true
+        } else {
+            false
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let done = false;
+        if !done {
+            self.substitute(b);
+        }
+        b.rotate_right(self.shift);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn substitute_avx2(&self, b: &mut [f64]) {
+        self.substitute(b)
+    }
+
+    #[inline(always)]
+    fn substitute(&self, b: &mut [f64]) {
+        let (nz, m) = (self.nz, self.m);
+        let Some(corner) = &self.corner_lu else {
+            return;
+        };
+        // Forward: unit lower factor by columns, then the border rows.
+        for i in 0..m {
+            let xi = b[i];
+            if xi != 0.0 {
+                let len = nz.min(m - 1 - i);
+                axpy(
+                    &mut b[i + 1..i + 1 + len],
+                    -xi,
+                    &self.lower_t[i * nz..i * nz + len],
+                );
+            }
+        }
+        let f = self.bottom_first.min(m);
+        for a in 0..nz {
+            let s = dot(&self.bottom[a * m + f..(a + 1) * m], &b[f..m]);
+            b[m + a] -= s;
+        }
+        let (body, border) = b.split_at_mut(m);
+        let mut y = DVectorViewMut::from_slice(border, nz);
+        corner.solve_mut(&mut y);
+        // Back: the border columns first, then the upper factor by columns.
+        for (bb, &yb) in border.iter().enumerate() {
+            if yb != 0.0 {
+                axpy(body, -yb, &self.right_t[bb * m..(bb + 1) * m]);
+            }
+        }
+        for i in (0..m).rev() {
+            let xi = body[i] * self.inv_pivot[i];
+            body[i] = xi;
+            if xi != 0.0 {
+                let lo = i.saturating_sub(nz);
+                let e0 = lo + nz - i;
+                axpy(
+                    &mut body[lo..i],
+                    -xi,
+                    &self.upper_t[i * nz + e0..(i + 1) * nz],
+                );
+            }
+        }
+    }
+
+    /// Solves in place for every column of `rhs` (contiguous columns are solved directly,
+    /// strided ones through a copy).
+    pub fn solve_columns(&self, mut rhs: MatMut<'_, f64>) {
+        let mut tmp = Vec::new();
+        for j in 0..rhs.ncols() {
+            let col = rhs.as_mut().col_mut(j);
+            match col.try_as_col_major_mut() {
+                Some(c) => self.solve_in_place(c.as_slice_mut()),
+                None => {
+                    tmp.clear();
+                    tmp.extend(rhs.as_mut().col_mut(j).iter().copied());
+                    self.solve_in_place(&mut tmp);
+                    let col = rhs.as_mut().col_mut(j);
+                    col.iter_mut().zip(&tmp).for_each(|(x, &t)| *x = t);
+                }
+            }
+        }
+    }
+}
+
+/// The factors' storage, borrowed for the elimination kernel.
+struct Parts<'a> {
+    nz: usize,
+    m: usize,
+    bottom_first: usize,
+    lower_t: &'a mut [f64],
+    upper_t: &'a mut [f64],
+    right_t: &'a mut [f64],
+    band: &'a mut [f64],
+    right: &'a mut [f64],
+    bottom: &'a mut [f64],
+    inv_pivot: &'a mut [f64],
+    col_max: &'a [f64],
+    corner: &'a mut [f64],
+}
+
+/// The elimination with AVX2 enabled (plain multiplies and adds, no FMA: the same rounding as
+/// [`eliminate`] on any CPU, so results do not depend on the machine).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn eliminate_avx2(p: Parts<'_>) -> Result<(), BandRefusal> {
+    eliminate(p)
+}
+
+/// Right-looking elimination of the band part, updating the borders and the border block.
+#[inline(always)]
+fn eliminate(p: Parts<'_>) -> Result<(), BandRefusal> {
+    let Parts {
+        nz,
+        m,
+        bottom_first,
+        lower_t,
+        upper_t,
+        right_t,
+        band,
+        right,
+        bottom,
+        inv_pivot,
+        col_max,
+        corner,
+    } = p;
+    let w = 2 * nz + 1;
+    for i in 0..m {
+        let piv = band[i * w + nz];
+        // (A NaN pivot is refused too.)
+        if piv.abs().partial_cmp(&(PIVOT_FLOOR * col_max[i])) != Some(std::cmp::Ordering::Greater) {
+            return Err(BandRefusal::SmallPivot(i));
+        }
+        let inv = 1.0 / piv;
+        inv_pivot[i] = inv;
+        let last = (i + nz).min(m - 1);
+        let len = last - i;
+        let (head, tail) = band.split_at_mut((i + 1) * w);
+        let upper = &head[i * w + nz + 1..i * w + nz + 1 + len];
+        let (rhead, rtail) = right.split_at_mut((i + 1) * nz);
+        let upper_right = &rhead[i * nz..];
+        // Row i of the factors is final: copy it into the substitution layouts.
+        for (d, &u) in upper.iter().enumerate() {
+            upper_t[(i + 1 + d) * nz + nz - 1 - d] = u;
+        }
+        for (b, &u) in upper_right.iter().enumerate() {
+            right_t[b * m + i] = u;
+        }
+        for r in i + 1..=last {
+            // Row r's entry in column i, then its columns i+1..=last, contiguous.
+            let li = (r - i - 1) * w + i + nz - r;
+            let l = tail[li] * inv;
+            tail[li] = l;
+            lower_t[i * nz + r - i - 1] = l;
+            if l != 0.0 {
+                axpy(&mut tail[li + 1..li + 1 + len], -l, upper);
+                let ro = (r - i - 1) * nz;
+                axpy(&mut rtail[ro..ro + nz], -l, upper_right);
+            }
+        }
+        if i < bottom_first {
+            continue;
+        }
+        for a in 0..nz {
+            let row = &mut bottom[a * m..(a + 1) * m];
+            let l = row[i] * inv;
+            row[i] = l;
+            if l != 0.0 {
+                axpy(&mut row[i + 1..i + 1 + len], -l, upper);
+                axpy(&mut corner[a * nz..(a + 1) * nz], -l, upper_right);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// y += a·x.
+#[inline(always)]
+fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
+    for (yi, &xi) in y.iter_mut().zip(x) {
+        *yi += a * xi;
+    }
+}
+
+/// x·y with four partial sums (so that the compiler may vectorise it).
+#[inline(always)]
+fn dot(x: &[f64], y: &[f64]) -> f64 {
+    let n = x.len().min(y.len());
+    let (x, y) = (&x[..n], &y[..n]);
+    let mut acc = [0.0; 4];
+    let (xc, yc) = (x.chunks_exact(4), y.chunks_exact(4));
+    let (xr, yr) = (xc.remainder(), yc.remainder());
+    for (a, b) in xc.zip(yc) {
+        for l in 0..4 {
+            acc[l] += a[l] * b[l];
+        }
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (a, b) in xr.iter().zip(yr) {
+        s += a * b;
+    }
+    s
+}
+
+/// A [`BandLu`] as BiCGSTAB's preconditioner (stale factors of an earlier Jacobian).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct BandPrecond<'a>(pub &'a BandLu);
+
+impl LinOp<f64> for BandPrecond<'_> {
+    fn apply_scratch(&self, _rhs_ncols: usize, _par: Par) -> StackReq {
+        StackReq::EMPTY
+    }
+    fn nrows(&self) -> usize {
+        self.0.dim()
+    }
+    fn ncols(&self) -> usize {
+        self.0.dim()
+    }
+    fn apply(&self, mut out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, _par: Par, _: &mut MemStack) {
+        out.copy_from(rhs);
+        self.0.solve_columns(out);
+    }
+    fn conj_apply(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, par: Par, s: &mut MemStack) {
+        self.apply(out, rhs, par, s);
+    }
+}
+
+impl Precond<f64> for BandPrecond<'_> {
+    fn apply_in_place_scratch(&self, _rhs_ncols: usize, _par: Par) -> StackReq {
+        StackReq::EMPTY
+    }
+    fn apply_in_place(&self, rhs: MatMut<'_, f64>, _par: Par, _: &mut MemStack) {
+        self.0.solve_columns(rhs);
+    }
+    fn conj_apply_in_place(&self, rhs: MatMut<'_, f64>, par: Par, s: &mut MemStack) {
+        self.apply_in_place(rhs, par, s);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::film::Grid;
+    use faer::sparse::SparseColMatRef;
+
+    /// Deterministic pseudo-random numbers in [0, 1).
+    fn lcg(seed: &mut u64) -> f64 {
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (*seed >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// A column diagonally dominant matrix on the film pattern, with some identity rows (feed
+    /// cells) and some one-sided (upwind) columns, as the film's Jacobian has.
+    fn film_like(pattern: &FilmPattern, seed: u64, cavitated: std::ops::Range<usize>) -> Vec<f64> {
+        let mut s = seed;
+        let n = pattern.neighbours.len();
+        let nz = pattern.grid.n_axial;
+        let mut v = vec![0.0; pattern.nnz()];
+        let feed: Vec<bool> = (0..n).map(|_| lcg(&mut s) < 0.05).collect();
+        for c in 0..n {
+            let upwind = lcg(&mut s) < 0.4 || cavitated.contains(&(c / nz));
+            let mut off = 0.0;
+            for d in 1..5 {
+                let r = pattern.neighbours[c][d];
+                if r == NONE || feed[r] || (upwind && d != 2) {
+                    continue;
+                }
+                let x = -(0.1 + lcg(&mut s)) * 10f64.powf(3.0 * lcg(&mut s) - 1.5);
+                v[pattern.slots[c][d]] = x;
+                off += x.abs();
+            }
+            v[pattern.slots[c][0]] = if feed[c] {
+                1.0
+            } else {
+                off * (1.0 + 0.1 * lcg(&mut s)) + 1e-3
+            };
+        }
+        // Feed rows: identity.
+        for c in 0..n {
+            for d in 1..5 {
+                let r = pattern.neighbours[c][d];
+                if r != NONE && feed[r] {
+                    v[pattern.slots[c][d]] = 0.0;
+                }
+            }
+        }
+        v
+    }
+
+    fn residual(pattern: &FilmPattern, v: &[f64], x: &[f64], b: &[f64]) -> f64 {
+        let a = SparseColMatRef::new(pattern.symbolic.as_ref(), v);
+        let mut ax = vec![0.0; b.len()];
+        for (c, xc) in x.iter().enumerate() {
+            for (r, val) in a.row_idx_of_col(c).zip(a.val_of_col(c)) {
+                ax[r] += val * xc;
+            }
+        }
+        let bmax = b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        ax.iter()
+            .zip(b)
+            .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()))
+            / bmax
+    }
+
+    #[test]
+    fn solves_film_like_matrices_to_round_off() {
+        // Grids as the solver uses them: mirror halves, full grids, a coarse one, and the
+        // smallest ring (three columns of cells); without a fully cavitated column (the ring
+        // cut at its end) and with a cavitated sector (cut inside it, wherever it lies).
+        for (nz, nc) in [(12, 240), (24, 240), (4, 64), (3, 3), (1, 7)] {
+            let pattern = FilmPattern::new(Grid {
+                n_axial: nz,
+                n_circ: nc,
+            })
+            .unwrap();
+            for cavitated in [0..0, nc / 2..nc / 2 + 2, nc - 2..nc, 0..1] {
+                let v = film_like(&pattern, (nz * 1000 + nc) as u64, cavitated.clone());
+                let mut lu = BandLu::default();
+                lu.factorize(&pattern, &v).unwrap();
+                let mut s = 7;
+                let b: Vec<f64> = (0..nz * nc).map(|_| lcg(&mut s) - 0.5).collect();
+                let mut x = b.clone();
+                lu.solve_in_place(&mut x);
+                // Backward stable on a diagonally dominant matrix: the residual is a few ulps
+                // of ‖b‖ times the growth of the entries (≤ 2 for column dominance).
+                let r = residual(&pattern, &v, &x, &b);
+                assert!(
+                    r < 1e-12,
+                    "{nz}x{nc}, {cavitated:?}: relative residual {r:e}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn refuses_a_zero_pivot() {
+        let pattern = FilmPattern::new(Grid {
+            n_axial: 4,
+            n_circ: 16,
+        })
+        .unwrap();
+        let mut v = film_like(&pattern, 3, 0..0);
+        for c in 0..64 {
+            v[pattern.slots[c][0]] = 0.0;
+        }
+        let mut lu = BandLu::default();
+        assert!(matches!(
+            lu.factorize(&pattern, &v),
+            Err(BandRefusal::SmallPivot(_))
+        ));
+        // Nor is a refused factorization used afterwards.
+        let mut x = vec![1.0; 64];
+        lu.solve_in_place(&mut x);
+        assert!(x.iter().all(|&v| v == 1.0));
+    }
+}
