@@ -80,6 +80,9 @@ pub(crate) struct CoefficientTable {
     closed_form: bool,
     h0: f64,
     dh: f64,
+    /// 1/dh (the lookup multiplies: three divisions per lookup were a tenth of a geometry
+    /// update).
+    inv_dh: f64,
     /// Per node: NF values, NF right derivatives, NF left derivatives. One-sided derivatives
     /// keep the interpolant exact on either side of the kink at h = 0.5σ, which is a node.
     nodes: Vec<[f64; 3 * NF]>,
@@ -112,6 +115,7 @@ impl CoefficientTable {
                 closed_form,
                 h0: 0.0,
                 dh: 1.0,
+                inv_dh: 1.0,
                 nodes: Vec::new(),
             };
         }
@@ -151,6 +155,7 @@ impl CoefficientTable {
             closed_form,
             h0,
             dh,
+            inv_dh: 1.0 / dh,
             nodes,
         }
     }
@@ -176,7 +181,7 @@ impl CoefficientTable {
                 dht: 1.0 / c,
             };
         }
-        let x = (h - self.h0) / self.dh;
+        let x = (h - self.h0) * self.inv_dh;
         // x ≥ 0 here, so truncation is the floor (and cheaper than the libm call).
         if !(x >= 0.0 && x < (self.nodes.len() - 1) as f64) {
             return self.direct(h);
@@ -191,9 +196,9 @@ impl CoefficientTable {
         let h10 = t3 - 2.0 * t2 + t;
         let h01 = -2.0 * t3 + 3.0 * t2;
         let h11 = t3 - t2;
-        let d00 = (6.0 * t2 - 6.0 * t) / self.dh;
+        let d00 = (6.0 * t2 - 6.0 * t) * self.inv_dh;
         let d10 = 3.0 * t2 - 4.0 * t + 1.0;
-        let d01 = (-6.0 * t2 + 6.0 * t) / self.dh;
+        let d01 = (-6.0 * t2 + 6.0 * t) * self.inv_dh;
         let d11 = 3.0 * t2 - 2.0 * t;
         let dh = self.dh;
         // Right derivative at the left node, left derivative at the right node.

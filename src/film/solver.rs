@@ -1275,6 +1275,46 @@ impl FilmSolver {
         let (t_th, a_th) = (&mut self.t_th[..], &mut self.a_th[..]);
         let (dt_th, da_th) = (&mut self.dt_th[..], &mut self.da_th[..]);
         let (t_z, dt_z, t_mid) = (&mut self.t_z[..], &mut self.dt_z[..], &mut self.t_mid[..]);
+        // An aligned journal on a rigid shell: the gap depends on θ only, so every cell and
+        // face of a column of cells has the same coefficients (bit for bit: the same
+        // arguments), looked up once per column instead of once per cell.
+        if st.tilt_x == 0.0 && st.tilt_y == 0.0 && delta.is_none() {
+            for j in 0..nc {
+                let h = gap(cos_c[j], sin_c[j], 0.0);
+                let (pa, dpa) = contact.pressure_and_derivative(h, sigma);
+                let cc_h = table.eval(h);
+                let cf = table.eval(gap(cos_f[j], sin_f[j], 0.0));
+                h_min = h_min.min(h);
+                let t_scale = th_face_factor[j] * d_zeta / d_theta;
+                let cells = j * nz..(j + 1) * nz;
+                h_cell[cells.clone()].fill(h);
+                pa_cell[cells.clone()].fill(pa);
+                dpa_cell[cells.clone()].fill(dpa);
+                ht_cell[cells.clone()].fill(cc_h.ht);
+                dht_cell[cells.clone()].fill(cc_h.dht);
+                t_th[cells.clone()].fill(cf.kx * t_scale);
+                a_th[cells.clone()].fill(s_speed * d_zeta * cf.hc);
+                dt_th[cells.clone()].fill(cf.dkx * t_scale);
+                da_th[cells].fill(s_speed * d_zeta * cf.dhc);
+                let (kz, dkz) = (cc_h.kz, cc_h.dkz);
+                for (kf, &zf) in z_face_factor[..=nz].iter().enumerate() {
+                    let idx = j * (nz + 1) + kf;
+                    if kf == nz && mirror_face {
+                        t_z[idx] = 0.0;
+                        dt_z[idx] = 0.0;
+                        t_mid[j] = kz * d_theta / d_zeta;
+                        continue;
+                    }
+                    let edge = if kf == 0 || kf == nz { 2.0 } else { 1.0 } * zf;
+                    t_z[idx] = edge * kz * d_theta / d_zeta;
+                    dt_z[idx] = edge * dkz * d_theta / d_zeta;
+                }
+            }
+            if sigma == 0.0 && h_min <= 0.0 {
+                return Err(FilmError::FilmCollapsed { h_min_m: h_min });
+            }
+            return Ok(());
+        }
         for j in 0..nc {
             let (cc, sc) = (cos_c[j], sin_c[j]);
             let (cf, sf) = (cos_f[j], sin_f[j]);
@@ -2414,6 +2454,44 @@ mod tests {
     /// A step starts from the last two accepted levels extrapolated to its end, with unequal
     /// steps weighted by their lengths: a state linear in time is reproduced to round-off,
     /// once per step (later trials of the same step keep their warm start).
+    #[test]
+    fn an_aligned_rigid_gap_is_looked_up_per_column_to_the_same_bits() {
+        // The per-column shortcut of update_geometry against the per-cell loop, which a tilt
+        // too small to change any gap (1e-300 · z rounds away) selects.
+        let prob = FilmProblem::representative_main_bearing(Grid {
+            n_axial: 6,
+            n_circ: 36,
+        });
+        let c = prob.geometry.clearance_m;
+        let mut s = FilmSolver::with_problem(prob, FilmSettings::default()).unwrap();
+        let aligned = JournalState::at(0.6 * c, -0.7 * c);
+        let arrays = |s: &FilmSolver| {
+            [
+                &s.h_cell,
+                &s.pa_cell,
+                &s.dpa_cell,
+                &s.ht_cell,
+                &s.dht_cell,
+                &s.t_th,
+                &s.a_th,
+                &s.dt_th,
+                &s.da_th,
+                &s.t_z,
+                &s.dt_z,
+            ]
+            .map(|v| v.clone())
+        };
+        s.leave_mirror();
+        s.update_geometry(&aligned).unwrap();
+        let fast = arrays(&s);
+        s.update_geometry(&JournalState {
+            tilt_x: 1e-300,
+            ..aligned
+        })
+        .unwrap();
+        assert_eq!(fast, arrays(&s));
+    }
+
     #[test]
     fn a_step_starts_from_the_levels_extrapolated_in_time() {
         let prob = FilmProblem::representative_main_bearing(Grid {
