@@ -282,3 +282,51 @@ fn the_recommendation_is_checked_on_a_finer_grid_when_asked() {
     assert!(same, "the checked design was not confirmed");
     assert!(report.contains("| MB7 |"), "per-bearing table");
 }
+
+#[test]
+fn the_recommendation_is_checked_with_coupled_loads_when_asked() {
+    let dir = tmp("coupled");
+    let file = dir.join("tiny.toml");
+    let text = study().replace(
+        "refine_iterations = 3",
+        "refine_iterations = 0\nconfirm = 2\nconfirm_grid = \"8x64\"\nconfirm_step_deg = 8.0\n\
+         coupled_check = true",
+    );
+    std::fs::write(&file, text).unwrap();
+    let out = dir.join("out");
+    optimize(&file, &out, "4");
+    let evals = rows(&out.join("evaluations.csv"));
+    let coupled: Vec<&HashMap<String, String>> = evals
+        .iter()
+        .filter(|r| r["fidelity"].starts_with("8x64@8deg coupled #"))
+        .collect();
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    if !report.contains("**Recommended, feasible at full numerics") {
+        // No confirmed design is feasible: nothing recommended, nothing to check.
+        assert!(coupled.is_empty(), "{report}");
+        return;
+    }
+    // One coupled run, of the recommended (confirmed) design, in its own fidelity: the
+    // coupled model has its own model key.
+    assert_eq!(coupled.len(), 1, "archived coupled checks: {evals:?}");
+    let same = evals.iter().any(|r| {
+        r["fidelity"].starts_with("8x64@8deg #")
+            && r["clearance_um"] == coupled[0]["clearance_um"]
+            && r["roughness_um"] == coupled[0]["roughness_um"]
+    });
+    assert!(same, "the coupled check is not of a confirmed design");
+    let line = report
+        .lines()
+        .find(|l| l.starts_with("**Checked with the coupled crank train (`8x64@8deg coupled #"))
+        .unwrap_or_else(|| panic!("no coupled paragraph:\n{report}"));
+    if coupled[0]["status"] == "ok" {
+        let h: f64 = -coupled[0]["neg_min_h_min_um"].parse::<f64>().unwrap();
+        assert!(
+            line.contains(&format!("worst film {h:.3} µm")),
+            "{line} vs {h}"
+        );
+    }
+    // A re-run finds it in the archive.
+    optimize(&file, &out, "4");
+    assert_eq!(rows(&out.join("evaluations.csv")).len(), evals.len());
+}

@@ -45,7 +45,7 @@ pub struct FilmSettings {
     /// CPU per coupled run (BENCHMARKS.md, session 14). Off for the single-bearing cycle's
     /// nested fallback, whose position Newton it made fail on coarse grids.
     pub strict_lu_reuse_in_transients: bool,
-    /// Factor the Jacobian with the film's band LU ([`super::band`]: the ring of cells cut
+    /// Factor the Jacobian with the film's band LU ([`super::BandLu`]: the ring of cells cut
     /// where the film is cavitated across the width, 3–5× cheaper than faer's sparse LU on
     /// these grids, BENCHMARKS.md session 15); faer's partial-pivoting sparse LU when off,
     /// and whenever the band LU refuses a pivot.

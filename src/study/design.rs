@@ -214,6 +214,12 @@ pub struct OptimizeSpec {
     /// and the report says how its figures move. Absent: no check.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub check_grid: Option<String>,
+    /// Simulate the recommended design once more with the coupled crank train (the flexible
+    /// crankshaft on the seven films, as `numerics.load_model = "coupled"`) at the confirmation
+    /// grid and step, when the study's own loads are determinate. Informative: the report
+    /// shows how its figures move under the coupled loads; the recommendation does not change.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub coupled_check: bool,
 }
 
 /// The local refinement method of `lubeopt optimize`.
@@ -569,6 +575,28 @@ impl OptimizeSpec {
         };
         let label = format!("{g}@{}deg #{}", settings.step_deg, study.model_key(self));
         Some((settings, label))
+    }
+
+    /// The study with coupled loads, its run settings (the confirmation's) and the fidelity
+    /// label of the recommendation's coupled check, when `coupled_check` is set and the
+    /// study's loads are determinate.
+    pub fn coupled_check(&self, study: &Study) -> Option<(Study, RunSettings, String)> {
+        if !self.coupled_check || study.numerics.load_model == super::LoadModel::Coupled {
+            return None;
+        }
+        let mut coupled = study.clone();
+        coupled.numerics.load_model = super::LoadModel::Coupled;
+        let settings = self.confirm_settings(&coupled);
+        let grid = self
+            .confirm_grid
+            .clone()
+            .unwrap_or_else(|| study.numerics.grid.clone());
+        let label = format!(
+            "{grid}@{}deg coupled #{}",
+            settings.step_deg,
+            coupled.model_key(self)
+        );
+        Some((coupled, settings, label))
     }
 
     /// Fidelity label of the confirmation rows.

@@ -158,6 +158,9 @@ pub struct OptimizationOutcome {
     /// that is feasible) and its figures on that grid, then, while a check is infeasible, the
     /// next candidates (at most [`MAX_CHECKS`] in all); a failed check carries its reason.
     pub check: Vec<(DesignResult, Result<DesignResult, String>)>,
+    /// With `coupled_check`: the recommended design (as the report names it) and its figures
+    /// with the coupled crank train at the confirmation fidelity, or why that run failed.
+    pub coupled_check: Option<(DesignResult, Result<DesignResult, String>)>,
     /// Lowest-friction feasible design per grade choice (one entry when there is no grade
     /// variable), at the exploration fidelity.
     pub per_grade: Vec<(String, Option<DesignResult>)>,
@@ -489,12 +492,45 @@ pub fn optimize(
         }
         _ => (Vec::new(), 0, archive),
     };
+    // The recommendation (as the report will name it) with the coupled crank train.
+    let recommended = check
+        .iter()
+        .find_map(|(_, c)| c.as_ref().ok().filter(|c| c.feasible()))
+        .or_else(|| recommendation(&confirmed_all))
+        .cloned();
+    let (coupled_check, calls_coupled, archive) =
+        match (spec.coupled_check(study), recommended) {
+            (Some((coupled, settings, fid)), Some(rec)) => {
+                let prob = StudyProblem::new(&coupled, spec, settings);
+                preload(&prob, &fid);
+                let archived = Archived::new(prob, archive, fid.clone())?;
+                progress(Stage::Check {
+                    fidelity: fid.clone(),
+                });
+                let e = archived.evaluate(&rec.x);
+                let r = match e.status {
+                    crate::optimize::Status::Failed(reason) => Err(reason),
+                    crate::optimize::Status::Ok => details(&archived, &rec.x),
+                };
+                let calls = archived.calls();
+                let (prob, archive) = archived.into_parts()?;
+                figures_out.extend(prob.all_details().into_iter().map(|(x, figures)| {
+                    FiguresLine {
+                        fidelity: fid.clone(),
+                        x,
+                        figures,
+                    }
+                }));
+                (Some((rec, r)), calls, archive)
+            }
+            _ => (None, 0, archive),
+        };
     write_figures(&out.join(FIGURES_FILE), &figures_out)?;
     let simulator_s = archive
         .records()
         .iter()
         .rev()
-        .take(calls_explore + calls_full + calls_check)
+        .take(calls_explore + calls_full + calls_check + calls_coupled)
         .map(|r| r.evaluation.wall_s)
         .sum::<f64>()
         + 0.0; // an empty sum is −0.0
@@ -508,8 +544,9 @@ pub fn optimize(
             refinement,
             confirmed_all,
             check,
+            coupled_check,
             explored: explored_points(&archive),
-            simulations: calls_explore + calls_full + calls_check,
+            simulations: calls_explore + calls_full + calls_check + calls_coupled,
             resumed,
             wall_s: start.elapsed().as_secs_f64(),
             simulator_s,
@@ -520,18 +557,46 @@ pub fn optimize(
     ))
 }
 
-/// The report's paragraph and table on the recommendation's check on a finer grid.
+/// What a check of a design changes: a finer grid, or the coupled crank train's loads.
+#[derive(Clone, Copy)]
+enum CheckKind {
+    FinerGrid,
+    CoupledLoads,
+}
+
+impl CheckKind {
+    /// (heading, where, why a margin that disappears is not a margin).
+    fn words(self) -> (&'static str, &'static str, &'static str) {
+        match self {
+            Self::FinerGrid => (
+                "Checked on a finer grid",
+                "on the finer grid",
+                "its margin at `{}` is an artefact of that grid",
+            ),
+            Self::CoupledLoads => (
+                "Checked with the coupled crank train",
+                "under the coupled loads",
+                "the determinate loads of `{}` do not carry its margin over to a flexible crankshaft",
+            ),
+        }
+    }
+}
+
+/// The report's paragraph and table on a check of the recommendation: on a finer grid, or
+/// with the coupled crank train.
 fn check_text(
     (rec, check): &(DesignResult, Result<DesignResult, String>),
     design_label: &str,
+    kind: CheckKind,
 ) -> String {
+    let (heading, place, artefact) = kind.words();
     let c = match check {
         Ok(c) => c,
         Err(e) => {
             return format!(
-                "**Its check on a finer grid failed** ({design_label}): {e}. It is unproven beyond `{}`.\n\n",
-                rec.fidelity
-            )
+            "**Its check {place} failed** ({design_label}): {e}. It is unproven beyond `{}`.\n\n",
+            rec.fidelity
+        )
         }
     };
     let (a, b) = (&rec.figures, &c.figures);
@@ -540,12 +605,14 @@ fn check_text(
         "it stays feasible".to_string()
     } else {
         format!(
-            "**infeasible on the finer grid** (h_min margin {:.3} µm, p_max margin {:.1} MPa): its margin at `{}` is an artefact of that grid",
-            c.margins[0], c.margins[1], rec.fidelity
+            "**infeasible {place}** (h_min margin {:.3} µm, p_max margin {:.1} MPa): {}",
+            c.margins[0],
+            c.margins[1],
+            artefact.replace("{}", &rec.fidelity)
         )
     };
     let mut t = format!(
-        "**Checked on a finer grid (`{}`):** {} — {:.1} W ({:+.1} %), worst film {:.3} µm at MB{} in `{}` ({:+.1} %, margin {:.3} µm), p_max {:.1} MPa: {verdict}.\n\n\
+        "**{heading} (`{}`):** {} — {:.1} W ({:+.1} %), worst film {:.3} µm at MB{} in `{}` ({:+.1} %, margin {:.3} µm), p_max {:.1} MPa: {verdict}.\n\n\
          | bearing | worst h_min µm, `{}` | `{}` | change % |\n|---|---|---|---|\n",
         c.fidelity,
         design_label,
@@ -1087,7 +1154,11 @@ fn report(
                 None => {}
             }
             for check in &o.check {
-                r.push_str(&check_text(check, &design_text(problem, spec, &check.0.x)));
+                r.push_str(&check_text(
+                    check,
+                    &design_text(problem, spec, &check.0.x),
+                    CheckKind::FinerGrid,
+                ));
             }
             if let Some((first, _)) = o.check.first() {
                 match checked_recommendation(o) {
@@ -1102,6 +1173,14 @@ fn report(
                         o.check.len()
                     )),
                 }
+            }
+            if let Some(check) = &o.coupled_check {
+                r.push_str(&check_text(
+                    check,
+                    &design_text(problem, spec, &check.0.x),
+                    CheckKind::CoupledLoads,
+                ));
+                r.push_str("The coupled check informs and does not change the recommendation. The flexible crankshaft tilts the journals, and with rigid shells a tilted journal loads the bearing edges: there the film closes into the asperities (an h_min below zero means the mean surfaces overlap, which the mixed-lubrication model allows up to 2σ), and that edge film and its pressure are not grid-converged (at 1900 rpm, 15W40, 55 µm: 0.91 / 0.58 / 0.19 µm and 553 / 862 / 1605 MPa on 8 × 64 / 12 × 120 / 24 × 240, BENCHMARKS.md, session 15). Judge a design under coupled loads with elastic shells (`[main_bearings] elastic_layer_mm` or an FE compliance), which bound the edge pressure.\n\n");
             }
             r.push_str("Worst film per main bearing (over all conditions) of this design:\n\n| bearing | worst h_min µm | margin µm | condition |\n|---|---|---|---|\n");
             for (i, (h, c)) in f.bearing_h_min_um.iter().zip(&f.bearing_condition).enumerate() {
