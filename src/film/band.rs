@@ -124,13 +124,15 @@ impl BandLu {
         }
         let mut bottom_first = m;
         for c0 in 0..n {
-            let c = (c0 + n - shift) % n;
+            // (c0 − shift) mod n without a division per entry: a sixth of a factorization.
+            let wrap = |i: usize| if i >= shift { i - shift } else { i + n - shift };
+            let c = wrap(c0);
             for d in 0..5 {
                 let r0 = pattern.neighbours[c0][d];
                 if r0 == NONE {
                     continue;
                 }
-                let r = (r0 + n - shift) % n;
+                let r = wrap(r0);
                 let v = values[pattern.slots[c0][d]];
                 self.col_max[c] = self.col_max[c].max(v.abs());
                 match (r < m, c < m) {
