@@ -189,11 +189,23 @@ impl BandLu {
 
     /// Solves A·x = b in place for one right-hand side of length [`BandLu::dim`].
     pub fn solve_in_place(&self, b: &mut [f64]) {
-        b.rotate_left(self.shift);
+        self.solve_many(b, 1);
+    }
+
+    /// Solves A·X = B in place for `k` right-hand sides stored column after column in `b`
+    /// (length k·[`BandLu::dim`]). One pass over the factors serves every column (the factors
+    /// of a full 12 × 120 grid outgrow the L2 cache); each column's arithmetic is exactly
+    /// that of a solve of its own.
+    pub fn solve_many(&self, b: &mut [f64], k: usize) {
+        let n = self.dim();
+        let b = &mut b[..n * k];
+        for col in b.chunks_exact_mut(n) {
+            col.rotate_left(self.shift);
+        }
         #[cfg(target_arch = "x86_64")]
         let done = if std::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2 (checked just above).
-            unsafe { self.substitute_avx2(b) };
+            unsafe { self.substitute_avx2(b, k) };
             true
         } else {
             false
@@ -201,60 +213,66 @@ impl BandLu {
         #[cfg(not(target_arch = "x86_64"))]
         let done = false;
         if !done {
-            self.substitute(b);
+            self.substitute(b, k);
         }
-        b.rotate_right(self.shift);
+        for col in b.chunks_exact_mut(n) {
+            col.rotate_right(self.shift);
+        }
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn substitute_avx2(&self, b: &mut [f64]) {
-        self.substitute(b)
+    unsafe fn substitute_avx2(&self, b: &mut [f64], k: usize) {
+        self.substitute(b, k)
     }
 
     #[inline(always)]
-    fn substitute(&self, b: &mut [f64]) {
+    fn substitute(&self, b: &mut [f64], k: usize) {
         let (nz, m) = (self.nz, self.m);
+        let n = m + nz;
         let Some(corner) = &self.corner_lu else {
             return;
         };
         // Forward: unit lower factor by columns, then the border rows.
         for i in 0..m {
-            let xi = b[i];
-            if xi != 0.0 {
-                let len = nz.min(m - 1 - i);
-                axpy(
-                    &mut b[i + 1..i + 1 + len],
-                    -xi,
-                    &self.lower_t[i * nz..i * nz + len],
-                );
+            let len = nz.min(m - 1 - i);
+            let l = &self.lower_t[i * nz..i * nz + len];
+            for x in b.chunks_exact_mut(n).take(k) {
+                let xi = x[i];
+                if xi != 0.0 {
+                    axpy(&mut x[i + 1..i + 1 + len], -xi, l);
+                }
             }
         }
         let f = self.bottom_first.min(m);
-        for a in 0..nz {
-            let s = dot(&self.bottom[a * m + f..(a + 1) * m], &b[f..m]);
-            b[m + a] -= s;
+        for x in b.chunks_exact_mut(n).take(k) {
+            for a in 0..nz {
+                let s = dot(&self.bottom[a * m + f..(a + 1) * m], &x[f..m]);
+                x[m + a] -= s;
+            }
+            let mut y = DVectorViewMut::from_slice(&mut x[m..], nz);
+            corner.solve_mut(&mut y);
         }
-        let (body, border) = b.split_at_mut(m);
-        let mut y = DVectorViewMut::from_slice(border, nz);
-        corner.solve_mut(&mut y);
         // Back: the border columns first, then the upper factor by columns.
-        for (bb, &yb) in border.iter().enumerate() {
-            if yb != 0.0 {
-                axpy(body, -yb, &self.right_t[bb * m..(bb + 1) * m]);
+        for bb in 0..nz {
+            let r = &self.right_t[bb * m..(bb + 1) * m];
+            for x in b.chunks_exact_mut(n).take(k) {
+                let yb = x[m + bb];
+                if yb != 0.0 {
+                    axpy(&mut x[..m], -yb, r);
+                }
             }
         }
         for i in (0..m).rev() {
-            let xi = body[i] * self.inv_pivot[i];
-            body[i] = xi;
-            if xi != 0.0 {
-                let lo = i.saturating_sub(nz);
-                let e0 = lo + nz - i;
-                axpy(
-                    &mut body[lo..i],
-                    -xi,
-                    &self.upper_t[i * nz + e0..(i + 1) * nz],
-                );
+            let lo = i.saturating_sub(nz);
+            let u = &self.upper_t[i * nz + lo + nz - i..(i + 1) * nz];
+            let inv = self.inv_pivot[i];
+            for x in b.chunks_exact_mut(n).take(k) {
+                let xi = x[i] * inv;
+                x[i] = xi;
+                if xi != 0.0 {
+                    axpy(&mut x[lo..i], -xi, u);
+                }
             }
         }
     }
@@ -526,6 +544,15 @@ mod tests {
                     r < 1e-12,
                     "{nz}x{nc}, {cavitated:?}: relative residual {r:e}"
                 );
+                // Several right-hand sides in one pass: each exactly as solved alone.
+                let n = nz * nc;
+                let mut many: Vec<f64> = (0..3 * n).map(|_| lcg(&mut s) - 0.5).collect();
+                let mut alone = many.clone();
+                lu.solve_many(&mut many, 3);
+                for col in alone.chunks_exact_mut(n) {
+                    lu.solve_in_place(col);
+                }
+                assert_eq!(many, alone);
             }
         }
     }

@@ -1666,11 +1666,11 @@ impl FilmSolver {
     fn lu_solve(&mut self, ncols: usize) {
         let _t = Trace::new("lu_solve", self.u.len());
         let n = self.u.len();
-        let rhs = MatMut::from_column_major_slice_mut(&mut self.rhs[..n * ncols], n, ncols);
         if self.lu_is_band {
-            self.band.solve_columns(rhs);
+            self.band.solve_many(&mut self.rhs[..n * ncols], ncols);
             return;
         }
+        let rhs = MatMut::from_column_major_slice_mut(&mut self.rhs[..n * ncols], n, ncols);
         let lu =
             faer::sparse::linalg::lu::LuRef::new_unchecked(&self.pattern.lu_symbolic, &self.lu);
         lu.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut self.mem));
@@ -2212,15 +2212,16 @@ impl FilmSolver {
             &mut self.lu_counts,
         )?;
         self.factorizations += 1;
+        if self.lu_odd_is_band {
+            self.band_odd
+                .solve_many(&mut self.rhs[offset..offset + n * ncols], ncols);
+            return Ok(());
+        }
         let rhs = MatMut::from_column_major_slice_mut(
             &mut self.rhs[offset..offset + n * ncols],
             n,
             ncols,
         );
-        if self.lu_odd_is_band {
-            self.band_odd.solve_columns(rhs);
-            return Ok(());
-        }
         let lu =
             faer::sparse::linalg::lu::LuRef::new_unchecked(&self.pattern.lu_symbolic, &self.lu_odd);
         lu.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut self.mem));
