@@ -16,7 +16,7 @@ use std::f64::consts::PI;
 use std::sync::Arc;
 
 mod common_film;
-use common_film::{compare, compare_steps, states, synthetic};
+use common_film::{compare, compare_equilibria, compare_steps, states, synthetic};
 
 const STEADY_TOL: f64 = 1e-8;
 const CYCLE_TOL: f64 = 1e-8;
@@ -89,19 +89,8 @@ fn equilibrium_agrees_with_the_sparse_lu() {
     for g in [grid(8, 64), grid(24, 240)] {
         let p = FilmProblem::representative_main_bearing(g);
         let (mut band, mut sparse) = pair(&p);
-        let load = LoadTarget {
-            force_n: [2e3, -25e3],
-        };
-        let set = EquilibriumSettings {
-            tolerance: 1e-10,
-            ..Default::default()
-        };
-        let a = solve_equilibrium(&mut band, load, None, set).unwrap();
-        let b = solve_equilibrium(&mut sparse, load, None, set).unwrap();
-        let c = p.geometry.clearance_m;
-        let de = (a.state.ex_m - b.state.ex_m).hypot(a.state.ey_m - b.state.ey_m) / c;
+        let (de, w) = compare_equilibria(&mut band, &mut sparse, &p);
         assert!(de < STEADY_TOL, "{g:?}: positions differ by {de:e} c");
-        let w = compare(&a.solution, &b.solution, p.geometry.length_m);
         assert!(w < STEADY_TOL, "{g:?}: {w:e}");
     }
 }

@@ -15,7 +15,7 @@ use std::f64::consts::PI;
 use std::sync::Arc;
 
 mod common_film;
-use common_film::{compare, compare_steps, states, synthetic};
+use common_film::{compare, compare_equilibria, compare_steps, states, synthetic};
 
 const TOL: f64 = 1e-8;
 
@@ -125,21 +125,9 @@ fn equilibrium_agrees_with_the_full_grid() {
     for g in [grid(8, 64), grid(12, 120)] {
         let p = problem(g);
         let (mut m, mut f) = pair(&p);
-        let load = LoadTarget {
-            force_n: [2e3, -25e3],
-        };
-        let set = EquilibriumSettings {
-            tolerance: 1e-10,
-            ..Default::default()
-        };
-        let a = solve_equilibrium(&mut m, load, None, set).unwrap();
-        let b = solve_equilibrium(&mut f, load, None, set).unwrap();
+        let (de, w) = compare_equilibria(&mut m, &mut f, &p);
         assert!(m.is_mirrored());
-        let c = p.geometry.clearance_m;
-        let de = (a.state.ex_m - b.state.ex_m).hypot(a.state.ey_m - b.state.ey_m) / c;
-        eprintln!("{g:?}: position difference {de:e} c");
         assert!(de < TOL, "{g:?}: positions differ by {de:e} c");
-        let w = compare(&a.solution, &b.solution, p.geometry.length_m);
         assert!(w < TOL, "{g:?}: {w:e}");
     }
 }

@@ -288,6 +288,14 @@ pub fn optimize(
                 fidelity: archived.fidelity().to_string(),
             })
         };
+    // A design through the archive, then its figures at that fidelity, or why it failed.
+    let evaluate =
+        |archived: &Archived<StudyProblem<'_>>, x: &[f64]| -> Result<DesignResult, String> {
+            match archived.evaluate(x).status {
+                crate::optimize::Status::Failed(reason) => Err(reason),
+                crate::optimize::Status::Ok => details(archived, x),
+            }
+        };
     // Sensitivities around the search's lowest-friction feasible design: the search alone
     // decides it, so a re-run (whose archive also holds these neighbours, which may move the
     // front) asks for the same neighbours and simulates nothing.
@@ -358,17 +366,8 @@ pub fn optimize(
         })
         .collect();
 
-    let calls_explore = archived.calls();
-    let (explore, archive) = archived.into_parts()?;
-    let mut figures_out: Vec<FiguresLine> = explore
-        .all_details()
-        .into_iter()
-        .map(|(x, figures)| FiguresLine {
-            fidelity: explore_fid.clone(),
-            x,
-            figures,
-        })
-        .collect();
+    let mut figures_out: Vec<FiguresLine> = Vec::new();
+    let (calls_explore, archive) = close_fidelity(archived, &mut figures_out)?;
 
     // Confirmation at the study's own numerics.
     let full = StudyProblem::new(study, spec, spec.confirm_settings(study));
@@ -393,16 +392,8 @@ pub fn optimize(
     };
     let confirmed: Vec<(usize, Result<DesignResult, String>)> = picks
         .into_par_iter()
-        .map(|i| {
-            let e = archived_full.evaluate(&front[i].x);
-            let r = match e.status {
-                crate::optimize::Status::Failed(reason) => Err(reason),
-                crate::optimize::Status::Ok => details(&archived_full, &front[i].x),
-            };
-            (i, r)
-        })
+        .map(|i| (i, evaluate(&archived_full, &front[i].x)))
         .collect();
-    let calls_full = archived_full.calls();
     // Every design ever confirmed at this fidelity (this run's and earlier runs'), with its
     // figures where they are known (this run or the figures file).
     let confirmed_all: Vec<DesignResult> = archived_full
@@ -420,16 +411,7 @@ pub fn optimize(
             })
         })
         .collect();
-    let (full, archive) = archived_full.into_parts()?;
-    figures_out.extend(
-        full.all_details()
-            .into_iter()
-            .map(|(x, figures)| FiguresLine {
-                fidelity: full_fid.clone(),
-                x,
-                figures,
-            }),
-    );
+    let (calls_full, archive) = close_fidelity(archived_full, &mut figures_out)?;
 
     // The recommendation once more on the check grid (archived like every evaluation). When
     // it fails there, the next candidate is the lowest-friction confirmed design whose film
@@ -458,11 +440,7 @@ pub fn optimize(
                 progress(Stage::Check {
                     fidelity: check_fid.clone(),
                 });
-                let e = archived_chk.evaluate(&rec.x);
-                let r = match e.status {
-                    crate::optimize::Status::Failed(reason) => Err(reason),
-                    crate::optimize::Status::Ok => details(&archived_chk, &rec.x),
-                };
+                let r = evaluate(&archived_chk, &rec.x);
                 let next = match &r {
                     Ok(c) if c.feasible() => None,
                     Ok(c) if c.figures.min_h_min_um < spec.min_h_min_um => {
@@ -477,54 +455,29 @@ pub fn optimize(
                     None => break,
                 }
             }
-            let calls = archived_chk.calls();
-            let (chk, archive) = archived_chk.into_parts()?;
-            figures_out.extend(
-                chk.all_details()
-                    .into_iter()
-                    .map(|(x, figures)| FiguresLine {
-                        fidelity: check_fid.clone(),
-                        x,
-                        figures,
-                    }),
-            );
+            let (calls, archive) = close_fidelity(archived_chk, &mut figures_out)?;
             (checks, calls, archive)
         }
         _ => (Vec::new(), 0, archive),
     };
     // The recommendation (as the report will name it) with the coupled crank train.
-    let recommended = check
-        .iter()
-        .find_map(|(_, c)| c.as_ref().ok().filter(|c| c.feasible()))
+    let recommended = first_feasible_check(&check)
         .or_else(|| recommendation(&confirmed_all))
         .cloned();
-    let (coupled_check, calls_coupled, archive) =
-        match (spec.coupled_check(study), recommended) {
-            (Some((coupled, settings, fid)), Some(rec)) => {
-                let prob = StudyProblem::new(&coupled, spec, settings);
-                preload(&prob, &fid);
-                let archived = Archived::new(prob, archive, fid.clone())?;
-                progress(Stage::Check {
-                    fidelity: fid.clone(),
-                });
-                let e = archived.evaluate(&rec.x);
-                let r = match e.status {
-                    crate::optimize::Status::Failed(reason) => Err(reason),
-                    crate::optimize::Status::Ok => details(&archived, &rec.x),
-                };
-                let calls = archived.calls();
-                let (prob, archive) = archived.into_parts()?;
-                figures_out.extend(prob.all_details().into_iter().map(|(x, figures)| {
-                    FiguresLine {
-                        fidelity: fid.clone(),
-                        x,
-                        figures,
-                    }
-                }));
-                (Some((rec, r)), calls, archive)
-            }
-            _ => (None, 0, archive),
-        };
+    let (coupled_check, calls_coupled, archive) = match (spec.coupled_check(study), recommended) {
+        (Some((coupled, settings, fid)), Some(rec)) => {
+            let prob = StudyProblem::new(&coupled, spec, settings);
+            preload(&prob, &fid);
+            let archived = Archived::new(prob, archive, fid.clone())?;
+            progress(Stage::Check {
+                fidelity: fid.clone(),
+            });
+            let r = evaluate(&archived, &rec.x);
+            let (calls, archive) = close_fidelity(archived, &mut figures_out)?;
+            (Some((rec, r)), calls, archive)
+        }
+        _ => (None, 0, archive),
+    };
     write_figures(&out.join(FIGURES_FILE), &figures_out)?;
     let simulator_s = archive
         .records()
@@ -653,9 +606,38 @@ fn final_recommendation(o: &OptimizationOutcome) -> Option<&DesignResult> {
 
 /// The first check that is feasible on the check grid.
 fn checked_recommendation(o: &OptimizationOutcome) -> Option<&DesignResult> {
-    o.check
+    first_feasible_check(&o.check)
+}
+
+/// The first of `checks` whose checked figures are feasible.
+fn first_feasible_check(
+    checks: &[(DesignResult, Result<DesignResult, String>)],
+) -> Option<&DesignResult> {
+    checks
         .iter()
         .find_map(|(_, c)| c.as_ref().ok().filter(|c| c.feasible()))
+}
+
+/// Ends the work at one archived fidelity: its simulation count, the archive back, and the
+/// figures of its designs appended to `figures_out`.
+fn close_fidelity(
+    archived: Archived<StudyProblem<'_>>,
+    figures_out: &mut Vec<FiguresLine>,
+) -> Result<(usize, Archive), OptimizationError> {
+    let calls = archived.calls();
+    let fidelity = archived.fidelity().to_string();
+    let (problem, archive) = archived.into_parts()?;
+    figures_out.extend(
+        problem
+            .all_details()
+            .into_iter()
+            .map(|(x, figures)| FiguresLine {
+                fidelity: fidelity.clone(),
+                x,
+                figures,
+            }),
+    );
+    Ok((calls, archive))
 }
 
 /// The report's bold line naming a recommended design at its fidelity.

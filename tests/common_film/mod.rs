@@ -170,3 +170,22 @@ pub fn compare_steps(a: &CycleResult, b: &CycleResult, p: &FilmProblem) -> f64 {
     }
     w
 }
+
+/// Both solvers' steady equilibria under the same load (2 kN, −25 kN; position Newton to 1e-10
+/// with the coarse-grid cold start): how far apart the positions are (in clearances) and the
+/// worst relative difference of the films ([`compare`]).
+pub fn compare_equilibria(a: &mut FilmSolver, b: &mut FilmSolver, p: &FilmProblem) -> (f64, f64) {
+    let load = LoadTarget {
+        force_n: [2e3, -25e3],
+    };
+    let set = EquilibriumSettings {
+        tolerance: 1e-10,
+        ..Default::default()
+    };
+    let ea = solve_equilibrium(a, load, None, set).unwrap();
+    let eb = solve_equilibrium(b, load, None, set).unwrap();
+    let c = p.geometry.clearance_m;
+    let de = (ea.state.ex_m - eb.state.ex_m).hypot(ea.state.ey_m - eb.state.ey_m) / c;
+    eprintln!("{:?}: position difference {de:e} c", p.grid);
+    (de, compare(&ea.solution, &eb.solution, p.geometry.length_m))
+}
