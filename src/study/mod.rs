@@ -379,8 +379,10 @@ pub fn default_optimization_study() -> String {
 /// 1: up to session 12; 2: feed-groove edges at their physical position (session 13);
 /// 3: time steps start from the films extrapolated in time, and elastic shells let the
 /// journal past the rigid clearance circle (session 14: answers agree to 5e-6, but which
-/// coarse-grid evaluations fail to converge changed).
-pub const MODEL_REVISION: u32 = 3;
+/// coarse-grid evaluations fail to converge changed); 4: the bordered time step takes up to
+/// 40 iterations instead of 25 (session 16: converged answers unchanged, fewer coarse-grid
+/// evaluations fail).
+pub const MODEL_REVISION: u32 = 4;
 
 /// What decides one evaluation besides the design and the grid and step: hashed by
 /// [`Study::model_key`].

@@ -34,7 +34,12 @@ impl Default for StepSettings {
         Self {
             force_tolerance: 1e-6,
             film_tolerance: 1e-8,
-            max_iterations: 25,
+            // 25 until session 16: hard steps on coarse grids (wide clearances at 8°) stopped
+            // a few iterations short of converging and went to the nested fallback, which
+            // failed on some of them (default study: 2 of 125 evaluations failed). 40 turned 3
+            // of the 5 failing conditions of those two designs into converged ones; steps that
+            // converge take the same path as before.
+            max_iterations: 40,
         }
     }
 }
