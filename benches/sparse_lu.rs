@@ -134,7 +134,23 @@ fn band(c: &mut Criterion) {
                 };
             }
         }
-        for (name, v) in [("", &values), ("_cavitated", &cavitated)] {
+        // And with a feed groove across the width at the top (column nc/4): identity rows, and
+        // no entries in its columns; the band LU makes it the border, leaving a pure band.
+        let mut grooved = cavitated.clone();
+        let groove = nc / 4;
+        for col in 0..nz * nc {
+            for (slot, &r) in sym.col_range(col).zip(sym.row_idx_of_col_raw(col)) {
+                let (in_col, in_row) = (col / nz == groove, r / nz == groove);
+                if in_col || in_row {
+                    grooved[slot] = if r == col { 1.0 } else { 0.0 };
+                }
+            }
+        }
+        for (name, v) in [
+            ("", &values),
+            ("_cavitated", &cavitated),
+            ("_cavitated_groove", &grooved),
+        ] {
             let mut lu = lubeopt::film::BandLu::default();
             g.bench_function(format!("{nz}x{nc}{name}_numeric"), |b| {
                 b.iter(|| lu.factorize(&pattern, black_box(v)).unwrap())

@@ -19,11 +19,15 @@
 //!
 //! This module knows the pattern only (sizes and the CSC slots), not the physics.
 
-use super::pattern::{FilmPattern, JM, NONE};
+use super::pattern::{FilmPattern, JM, JP, KM, KP, NONE, SELF};
 use faer::dyn_stack::{MemStack, StackReq};
 use faer::matrix_free::{LinOp, Precond};
 use faer::{MatMut, MatRef, Par};
 use nalgebra::{DMatrix, DVectorViewMut};
+
+/// The slot of the opposite neighbour: entry (c, r) of a neighbour r = neighbours[c][d] is
+/// slot `OPPOSITE[d]` of column r.
+const OPPOSITE: [usize; 5] = [SELF, JP, JM, KP, KM];
 
 /// Smallest accepted pivot, relative to the largest entry of its column in the matrix.
 pub const PIVOT_FLOOR: f64 = 1e-12;
@@ -52,6 +56,9 @@ pub struct BandLu {
     shift: usize,
     /// First band column with an entry in a border row (the border rows fill from there).
     bottom_first: usize,
+    /// First band row with an entry in a border column (the border columns fill from there;
+    /// `m` when the border is a column of feed cells, which nothing depends on).
+    right_first: usize,
     /// Band part: unit lower factor below the diagonal, upper factor on and above it.
     band: Vec<f64>,
     /// Band rows × border columns (m × nz, row-major): the upper factor's border.
@@ -101,9 +108,25 @@ impl BandLu {
         // Couette term alone), so the border rows couple to the band's last block only and do
         // not fill; the border columns always do (their Couette flux feeds the next block).
         // Without such a column: the natural cut, with both borders filling (twice the work).
-        let cut = (0..nc).find(|&b| {
-            let next = (b + 1) % nc;
-            (0..nz).all(|k| values[pattern.slots[next * nz + k][JM]] == 0.0)
+        // Better still, a column of cells that is coupled to nothing (a feed groove over the
+        // whole width: identity rows, and the neighbours' rows hold no entries in its columns):
+        // as the border it leaves a pure band, and the elimination no longer carries the
+        // border columns (half its work).
+        let isolated = |b: usize| {
+            (b * nz..(b + 1) * nz).all(|c0| {
+                (1..5).all(|d| {
+                    let r0 = pattern.neighbours[c0][d];
+                    r0 == NONE
+                        || (values[pattern.slots[c0][d]] == 0.0
+                            && values[pattern.slots[r0][OPPOSITE[d]]] == 0.0)
+                })
+            })
+        };
+        let cut = (0..nc).find(|&b| isolated(b)).or_else(|| {
+            (0..nc).find(|&b| {
+                let next = (b + 1) % nc;
+                (0..nz).all(|k| values[pattern.slots[next * nz + k][JM]] == 0.0)
+            })
         });
         let shift = ((cut.unwrap_or(nc - 1) + 1) % nc) * nz;
         self.shift = shift;
@@ -123,6 +146,7 @@ impl BandLu {
             v.resize(m * nz, 0.0);
         }
         let mut bottom_first = m;
+        let mut right_first = m;
         for c0 in 0..n {
             // (c0 − shift) mod n without a division per entry: a sixth of a factorization.
             let wrap = |i: usize| if i >= shift { i - shift } else { i + n - shift };
@@ -137,7 +161,12 @@ impl BandLu {
                 self.col_max[c] = self.col_max[c].max(v.abs());
                 match (r < m, c < m) {
                     (true, true) => self.band[r * w + c + nz - r] = v,
-                    (true, false) => self.right[r * nz + c - m] = v,
+                    (true, false) => {
+                        self.right[r * nz + c - m] = v;
+                        if v != 0.0 {
+                            right_first = right_first.min(r);
+                        }
+                    }
                     // (Zero by the choice of the cut where c < bottom_from.)
                     (false, true) if c >= bottom_from => {
                         self.bottom[(r - m) * m + c] = v;
@@ -151,10 +180,12 @@ impl BandLu {
             }
         }
         self.bottom_first = bottom_first;
+        self.right_first = right_first;
         let parts = Parts {
             nz,
             m,
             bottom_first,
+            right_first,
             lower_t: &mut self.lower_t,
             upper_t: &mut self.upper_t,
             right_t: &mut self.right_t,
@@ -253,13 +284,15 @@ impl BandLu {
             let mut y = DVectorViewMut::from_slice(&mut x[m..], nz);
             corner.solve_mut(&mut y);
         }
-        // Back: the border columns first, then the upper factor by columns.
+        // Back: the border columns first (zero above `right_first`), then the upper factor by
+        // columns.
+        let rf = self.right_first.min(m);
         for bb in 0..nz {
-            let r = &self.right_t[bb * m..(bb + 1) * m];
+            let r = &self.right_t[bb * m + rf..(bb + 1) * m];
             for x in b.chunks_exact_mut(n).take(k) {
                 let yb = x[m + bb];
                 if yb != 0.0 {
-                    axpy(&mut x[..m], -yb, r);
+                    axpy(&mut x[rf..m], -yb, r);
                 }
             }
         }
@@ -302,6 +335,7 @@ struct Parts<'a> {
     nz: usize,
     m: usize,
     bottom_first: usize,
+    right_first: usize,
     lower_t: &'a mut [f64],
     upper_t: &'a mut [f64],
     right_t: &'a mut [f64],
@@ -328,6 +362,7 @@ fn eliminate(p: Parts<'_>) -> Result<(), BandRefusal> {
         nz,
         m,
         bottom_first,
+        right_first,
         lower_t,
         upper_t,
         right_t,
@@ -368,8 +403,11 @@ fn eliminate(p: Parts<'_>) -> Result<(), BandRefusal> {
             lower_t[i * nz + r - i - 1] = l;
             if l != 0.0 {
                 axpy(&mut tail[li + 1..li + 1 + len], -l, upper);
-                let ro = (r - i - 1) * nz;
-                axpy(&mut rtail[ro..ro + nz], -l, upper_right);
+                // Rows above `right_first` have no border entries, nor gain any.
+                if i >= right_first {
+                    let ro = (r - i - 1) * nz;
+                    axpy(&mut rtail[ro..ro + nz], -l, upper_right);
+                }
             }
         }
         if i < bottom_first {
@@ -466,19 +504,29 @@ mod tests {
     }
 
     /// A column diagonally dominant matrix on the film pattern, with some identity rows (feed
-    /// cells) and some one-sided (upwind) columns, as the film's Jacobian has.
-    fn film_like(pattern: &FilmPattern, seed: u64, cavitated: std::ops::Range<usize>) -> Vec<f64> {
+    /// cells; all of column `groove`, when given: an axial feed groove) and some one-sided
+    /// (upwind) columns, as the film's Jacobian has.
+    fn film_like(
+        pattern: &FilmPattern,
+        seed: u64,
+        cavitated: std::ops::Range<usize>,
+        groove: Option<usize>,
+    ) -> Vec<f64> {
         let mut s = seed;
         let n = pattern.neighbours.len();
         let nz = pattern.grid.n_axial;
         let mut v = vec![0.0; pattern.nnz()];
-        let feed: Vec<bool> = (0..n).map(|_| lcg(&mut s) < 0.05).collect();
+        let feed: Vec<bool> = (0..n)
+            .map(|c| lcg(&mut s) < 0.05 || groove == Some(c / nz))
+            .collect();
         for c in 0..n {
             let upwind = lcg(&mut s) < 0.4 || cavitated.contains(&(c / nz));
             let mut off = 0.0;
             for d in 1..5 {
                 let r = pattern.neighbours[c][d];
-                if r == NONE || feed[r] || (upwind && d != 2) {
+                // (The film's Jacobian holds no entries in a feed cell's column either: its
+                // value is fixed.)
+                if r == NONE || feed[r] || feed[c] || (upwind && d != 2) {
                     continue;
                 }
                 let x = -(0.1 + lcg(&mut s)) * 10f64.powf(3.0 * lcg(&mut s) - 1.5);
@@ -522,17 +570,31 @@ mod tests {
     fn solves_film_like_matrices_to_round_off() {
         // Grids as the solver uses them: mirror halves, full grids, a coarse one, and the
         // smallest ring (three columns of cells); without a fully cavitated column (the ring
-        // cut at its end) and with a cavitated sector (cut inside it, wherever it lies).
+        // cut at its end), with a cavitated sector (cut inside it, wherever it lies), and with
+        // a feed groove across the width (the border, leaving a pure band).
         for (nz, nc) in [(12, 240), (24, 240), (4, 64), (3, 3), (1, 7)] {
             let pattern = FilmPattern::new(Grid {
                 n_axial: nz,
                 n_circ: nc,
             })
             .unwrap();
-            for cavitated in [0..0, nc / 2..nc / 2 + 2, nc - 2..nc, 0..1] {
-                let v = film_like(&pattern, (nz * 1000 + nc) as u64, cavitated.clone());
+            let cases = [
+                (0..0, None),
+                (nc / 2..nc / 2 + 2, None),
+                (nc - 2..nc, None),
+                (0..1, None),
+                (0..0, Some(nc / 3)),
+                (nc / 2..nc / 2 + 2, Some(nc - 1)),
+            ];
+            for (cavitated, groove) in cases {
+                let v = film_like(&pattern, (nz * 1000 + nc) as u64, cavitated.clone(), groove);
                 let mut lu = BandLu::default();
                 lu.factorize(&pattern, &v).unwrap();
+                if let Some(g) = groove {
+                    // A feed column across the width is the border: a pure band.
+                    assert_eq!((lu.right_first, lu.bottom_first), (lu.m, lu.m));
+                    assert_eq!(lu.shift, ((g + 1) % nc) * nz);
+                }
                 let mut s = 7;
                 let b: Vec<f64> = (0..nz * nc).map(|_| lcg(&mut s) - 0.5).collect();
                 let mut x = b.clone();
@@ -542,7 +604,7 @@ mod tests {
                 let r = residual(&pattern, &v, &x, &b);
                 assert!(
                     r < 1e-12,
-                    "{nz}x{nc}, {cavitated:?}: relative residual {r:e}"
+                    "{nz}x{nc}, {cavitated:?}, groove {groove:?}: relative residual {r:e}"
                 );
                 // Several right-hand sides in one pass: each exactly as solved alone.
                 let n = nz * nc;
@@ -564,7 +626,7 @@ mod tests {
             n_circ: 16,
         })
         .unwrap();
-        let mut v = film_like(&pattern, 3, 0..0);
+        let mut v = film_like(&pattern, 3, 0..0, None);
         for c in 0..64 {
             v[pattern.slots[c][0]] = 0.0;
         }
