@@ -765,6 +765,21 @@ pub fn run_crank_train<S: JournalSupport>(
                     }
                 }
             };
+            // The kept state's friction and flows (the trials' were left out).
+            let mut step = step;
+            let done: Vec<Result<FilmSolution, FilmError>> = supports
+                .par_iter_mut()
+                .zip(std::mem::take(&mut step.sols))
+                .map(|(s, sol)| s.complete(sol))
+                .collect();
+            for (j, r) in done.into_iter().enumerate() {
+                step.sols.push(r.map_err(|source| CrankTrainError::Support {
+                    bearing: j + 1,
+                    crank_deg: crank % 720.0,
+                    cycle,
+                    source,
+                })?);
+            }
             if !step.accepted {
                 for s in supports.iter_mut() {
                     s.accept();

@@ -30,6 +30,12 @@ pub trait JournalSupport: Send {
     /// (with the tilt columns). A failed trial leaves the support at its last accepted step.
     fn respond(&mut self, state: &JournalState) -> Result<FilmSolution, FilmError>;
 
+    /// The full outputs (friction, flows) of the last [`JournalSupport::respond`], whose
+    /// solution `solution` is: `respond` may leave them out, as trial states are thrown away.
+    fn complete(&mut self, solution: FilmSolution) -> Result<FilmSolution, FilmError> {
+        Ok(solution)
+    }
+
     /// Accepts the last [`JournalSupport::respond`] as the new old time level.
     fn accept(&mut self);
 
@@ -82,6 +88,9 @@ impl JournalSupport for FilmSolver {
         // The bordered step's limits on a stale LU: 12 × 120 at 4°, 1900 rpm, 52 → 39 s CPU
         // per run, the same films to 1e-5.
         s.strict_lu_reuse_in_transients = true;
+        // Friction and flows only for the accepted state ([`JournalSupport::complete`]):
+        // 8 % of a coupled run went to those of trial states (perf, session 16).
+        s.friction_and_flows = false;
         self.set_settings(s);
         self.solve(&self.admissible(*state))?;
         self.begin_transient(dt_s)
@@ -96,6 +105,10 @@ impl JournalSupport for FilmSolver {
                 Err(e)
             }
         }
+    }
+
+    fn complete(&mut self, solution: FilmSolution) -> Result<FilmSolution, FilmError> {
+        self.complete_outputs(solution)
     }
 
     fn accept(&mut self) {
@@ -140,6 +153,9 @@ impl JournalSupport for FilmSolver {
 
     fn finish(&mut self) {
         self.end_transient();
+        let mut s = self.settings();
+        s.friction_and_flows = true;
+        self.set_settings(s);
     }
 }
 

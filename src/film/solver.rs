@@ -45,6 +45,11 @@ pub struct FilmSettings {
     /// CPU per coupled run (BENCHMARKS.md, session 14). Off for the single-bearing cycle's
     /// nested fallback, whose position Newton it made fail on coarse grids.
     pub strict_lu_reuse_in_transients: bool,
+    /// Compute the friction torques and powers, the flows and (with `keep_fields`) the fields
+    /// of every solution. Off: forces, moments, h_min, p_max, contact ratio and stored oil
+    /// only, for trial solves whose other outputs would be thrown away (the crank train's
+    /// Newton iterations); [`FilmSolver::complete_outputs`] adds the rest for the one kept.
+    pub friction_and_flows: bool,
     /// Factor the Jacobian with the film's band LU ([`super::BandLu`]: the ring of cells cut
     /// where the film is cavitated across the width, 3–5× cheaper than faer's sparse LU on
     /// these grids, BENCHMARKS.md session 15); faer's partial-pivoting sparse LU when off,
@@ -62,6 +67,7 @@ impl Default for FilmSettings {
             keep_fields: true,
             mirror_symmetry: true,
             strict_lu_reuse_in_transients: false,
+            friction_and_flows: true,
             structured_lu: true,
         }
     }
@@ -1904,9 +1910,35 @@ impl FilmSolver {
 
     fn outputs(
         &self,
+        st: &JournalState,
+        iterations: usize,
+        residual: f64,
+    ) -> Result<FilmSolution, FilmError> {
+        self.outputs_to(st, iterations, residual, self.settings.friction_and_flows)
+    }
+
+    /// Fills in what a solve with [`FilmSettings::friction_and_flows`] off left out (friction,
+    /// flows, fields), at the state of the last solve; `lean` is that solve's solution, whose
+    /// iteration counts, stored oil and sensitivities are kept. The same numbers as a solve
+    /// with the setting on.
+    pub fn complete_outputs(&self, lean: FilmSolution) -> Result<FilmSolution, FilmError> {
+        let mut full = self.outputs_to(&self.last_state, lean.iterations, lean.residual, true)?;
+        full.stored_volume_m3 = lean.stored_volume_m3;
+        full.storage_rate_m3_s = lean.storage_rate_m3_s;
+        full.factorizations = lean.factorizations;
+        full.krylov_iterations = lean.krylov_iterations;
+        full.frame_rotation_rad = lean.frame_rotation_rad;
+        full.sensitivities = lean.sensitivities;
+        Ok(full)
+    }
+
+    /// The solution's outputs at the current film; friction, flows and fields when `full`.
+    fn outputs_to(
+        &self,
         _st: &JournalState,
         iterations: usize,
         residual: f64,
+        full: bool,
     ) -> Result<FilmSolution, FilmError> {
         let _t = Trace::new("outputs", self.u.len());
         let prob = &self.problem;
@@ -1978,6 +2010,9 @@ impl FilmSolver {
                     sol.h_min_theta_rad = j as f64 * self.d_theta;
                     sol.h_min_z_m = z;
                 }
+                if !full {
+                    continue;
+                }
                 // Shear stress on the journal (paper eq. 24).
                 let cf = self.coefficients.eval(h);
                 let eta_p = prob.viscosity.eta0_pas * prob.viscosity.pressure_factor(p[c]);
@@ -2004,6 +2039,9 @@ impl FilmSolver {
         sol.asperity_power_w = sol.asperity_torque_nm * omega;
         sol.contact_ratio = contact_cells as f64 / n as f64;
         sol.cavitated_fraction = cav_cells as f64 / n as f64;
+        if !full {
+            return Ok(sol);
+        }
         // Flows (dimensionless fluxes × q_ref).
         let pp = |x: f64| x.max(0.0);
         let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
