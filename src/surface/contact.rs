@@ -6,10 +6,13 @@
 //! - [`greenwood_tripp_f`]: reference quadrature (adaptive Gauss–Legendre after t = u², which
 //!   removes the tⁿ endpoint singularity; ≈1e-14 relative).
 //! - [`f52`], [`f52_derivative`]: the hot-path F_{5/2}. A table of ln F_{5/2} and its exact
-//!   slope −(5/2)F_{3/2}/F_{5/2}, built once from the quadrature on λ ∈ [−10, 10] with step
-//!   1/32, interpolated by cubic Hermite (≤ 1e-9 relative; ≤ 1e-6 is required on [−3, 6]).
+//!   slope −(5/2)F_{3/2}/F_{5/2} on λ ∈ [−10, 37] with step 1/32, built once — from the
+//!   quadrature up to λ = 10, from the logarithm of the asymptotic series below above it —
+//!   and interpolated by cubic Hermite (≤ 1e-9 relative; ≤ 1e-6 is required on [−3, 6]).
+//!   (Session 16 extended it from [−10, 10]: the series, summed per call, was 5–8 % of a
+//!   coupled crank-train run, whose tilted films have λ of 10–40 over much of the land.)
 //!   Outside the table the asymptotic series are used, both accurate to rounding there:
-//!   λ > 10: F_n = φ(λ)·Σ_k (−1)^k Γ(n+2k+1)/(2^k k! λ^(n+2k+1)) (from e^(−t²/2) expanded
+//!   λ > 37: F_n = φ(λ)·Σ_k (−1)^k Γ(n+2k+1)/(2^k k! λ^(n+2k+1)) (from e^(−t²/2) expanded
 //!   under the Laplace integral), which underflows to 0 near λ ≈ 38 — harmless, since the
 //!   asperity pressure there is below 1e-300 Pa;
 //!   λ < −10: F_n = Σ_k C(n, 2k)·(2k − 1)!!·|λ|^(n−2k) (the Gaussian moments of (|λ| + X)ⁿ;
@@ -196,7 +199,7 @@ fn paper_fit_with_derivative(lambda: f64) -> (f64, f64) {
     }
 }
 
-/// Exact F_{5/2}(λ), fast: tabulated cubic Hermite of ln F inside λ ∈ [−10, 10] (≤ 1e-9
+/// Exact F_{5/2}(λ), fast: tabulated cubic Hermite of ln F inside λ ∈ [−10, 37] (≤ 1e-9
 /// relative), asymptotic series outside (module docs). The table is built on first use
 /// (≈ 20 ms, 1282 quadratures); a call then costs one `exp` and a cubic (≈ 30 ns).
 pub fn f52(lambda: f64) -> f64 {
@@ -215,7 +218,11 @@ const GAMMA_7_2: f64 = 3.323_350_970_447_842_6;
 const GAMMA_5_2: f64 = 1.329_340_388_179_137;
 
 const TABLE_LO: f64 = -10.0;
-const TABLE_HI: f64 = 10.0;
+/// The table's upper end: beyond it F_{5/2} is subnormal (ln F < −708 near λ ≈ 37.2).
+const TABLE_HI: f64 = 37.0;
+/// Above this the table's nodes come from the asymptotic series (in logarithms, so that they
+/// do not underflow), below it from the quadrature.
+const QUADRATURE_HI: f64 = 10.0;
 const TABLE_STEPS_PER_UNIT: f64 = 32.0;
 
 /// ln F_{5/2} and d ln F_{5/2}/dλ at equally spaced nodes.
@@ -232,10 +239,21 @@ fn f52_table() -> &'static F52Table {
         let mut dln_f = Vec::with_capacity(n + 1);
         for i in 0..=n {
             let lambda = TABLE_LO + i as f64 / TABLE_STEPS_PER_UNIT;
-            let f = greenwood_tripp_f(2.5, lambda);
-            let g = greenwood_tripp_f(1.5, lambda);
-            ln_f.push(f.ln());
-            dln_f.push(-2.5 * g / f);
+            if lambda <= QUADRATURE_HI {
+                let f = greenwood_tripp_f(2.5, lambda);
+                let g = greenwood_tripp_f(1.5, lambda);
+                ln_f.push(f.ln());
+                dln_f.push(-2.5 * g / f);
+            } else {
+                // F_n = φ(λ)·S_n(λ): ln F = −λ²/2 − ln √(2π) + ln S_{5/2}, and the slope
+                // −(5/2)·F_{3/2}/F_{5/2} = −(5/2)·S_{3/2}/S_{5/2}.
+                let s52 = large_lambda_series(2.5, GAMMA_7_2, lambda);
+                let s32 = large_lambda_series(1.5, GAMMA_5_2, lambda);
+                ln_f.push(
+                    -0.5 * lambda * lambda - 0.5 * (2.0 * std::f64::consts::PI).ln() + s52.ln(),
+                );
+                dln_f.push(-2.5 * s32 / s52);
+            }
         }
         F52Table { ln_f, dln_f }
     })
@@ -288,6 +306,11 @@ fn f_large_lambda(n: f64, gamma_n1: f64, lambda: f64) -> f64 {
     if pdf == 0.0 {
         return 0.0;
     }
+    pdf * large_lambda_series(n, gamma_n1, lambda)
+}
+
+/// The series of [`f_large_lambda`] without its factor φ(λ).
+fn large_lambda_series(n: f64, gamma_n1: f64, lambda: f64) -> f64 {
     let inv2 = 1.0 / (lambda * lambda);
     let mut term = gamma_n1 / lambda.powf(n + 1.0);
     let mut sum = term;
@@ -303,7 +326,7 @@ fn f_large_lambda(n: f64, gamma_n1: f64, lambda: f64) -> f64 {
             break;
         }
     }
-    pdf * sum
+    sum
 }
 
 /// F_n(λ) for λ ≪ 0 from the Gaussian moments of (a + X)ⁿ, a = −λ:
@@ -549,6 +572,24 @@ mod tests {
         assert_eq!(f52(40.0), 0.0);
         assert!(f52(-1e6) > 0.0 && f52(-1e6).is_finite());
         assert!(f52(f64::NAN).is_nan());
+    }
+
+    #[test]
+    fn f52_table_above_the_quadrature_matches_the_series() {
+        // λ ∈ (10, 37): nodes from the series' logarithm, Hermite in between. ln F is nearly
+        // the parabola −λ²/2 there, whose cubic interpolation is exact; the rest (−3.5 ln λ)
+        // leaves ≤ h⁴/384·max|(ln F)''''| ≈ 1e-10 relative. Tolerance 1e-9, as the table's.
+        for i in 0..=2700 {
+            let l = 10.0 + 0.01 * i as f64 + 3.7e-4;
+            if l >= TABLE_HI {
+                break;
+            }
+            let (f, d) = f52_with_derivative(l);
+            let q = f_large_lambda(2.5, GAMMA_7_2, l);
+            let q1 = -2.5 * f_large_lambda(1.5, GAMMA_5_2, l);
+            assert!(rel(f, q) < 1e-9, "λ={l}: {f} vs {q}");
+            assert!(rel(d, q1) < 1e-9, "λ={l}: {d} vs {q1}");
+        }
     }
 
     #[test]
