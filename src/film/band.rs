@@ -44,7 +44,8 @@ pub enum BandRefusal {
 }
 
 /// The factors (see the module docs). Entry (i, col) of the band part is stored at
-/// `band[i·w + col + nz − i]`, `w = 2·nz + 1`.
+/// `band[col·w + i + nz − col]`, `w = 2·nz + 1` (column-major: each column's rows
+/// col−nz..=col+nz contiguous, as LAPACK's band storage).
 #[derive(Debug, Clone, Default)]
 pub struct BandLu {
     /// Half-bandwidth and border size: cells per column of cells.
@@ -160,7 +161,7 @@ impl BandLu {
                 let v = values[pattern.slots[c0][d]];
                 self.col_max[c] = self.col_max[c].max(v.abs());
                 match (r < m, c < m) {
-                    (true, true) => self.band[r * w + c + nz - r] = v,
+                    (true, true) => self.band[c * w + r + nz - c] = v,
                     (true, false) => {
                         self.right[r * nz + c - m] = v;
                         if v != 0.0 {
@@ -374,6 +375,8 @@ fn eliminate(p: Parts<'_>) -> Result<(), BandRefusal> {
         corner,
     } = p;
     let w = 2 * nz + 1;
+    // Row i of U (right of the diagonal) and column i of L (below it), contiguous.
+    let (mut urow, mut lcol) = (vec![0.0; nz], vec![0.0; nz]);
     for i in 0..m {
         let piv = band[i * w + nz];
         // (A NaN pivot is refused too.)
@@ -384,28 +387,42 @@ fn eliminate(p: Parts<'_>) -> Result<(), BandRefusal> {
         inv_pivot[i] = inv;
         let last = (i + nz).min(m - 1);
         let len = last - i;
-        let (head, tail) = band.split_at_mut((i + 1) * w);
-        let upper = &head[i * w + nz + 1..i * w + nz + 1 + len];
-        let (rhead, rtail) = right.split_at_mut((i + 1) * nz);
-        let upper_right = &rhead[i * nz..];
-        // Row i of the factors is final: copy it into the substitution layouts.
-        for (d, &u) in upper.iter().enumerate() {
+        // Column i below the diagonal: the multipliers (contiguous in column-major storage).
+        let col = &mut band[i * w + nz + 1..i * w + nz + 1 + len];
+        for (d, x) in col.iter_mut().enumerate() {
+            let l = *x * inv;
+            *x = l;
+            lcol[d] = l;
+        }
+        lower_t[i * nz..i * nz + len].copy_from_slice(&lcol[..len]);
+        // Row i right of the diagonal: U(i, i+1+d) sits in column i+1+d, d+1 above its
+        // diagonal. Final now: copy it into the substitution layouts.
+        for d in 0..len {
+            let u = band[(i + 1 + d) * w + nz - 1 - d];
+            urow[d] = u;
             upper_t[(i + 1 + d) * nz + nz - 1 - d] = u;
         }
+        let (rhead, rtail) = right.split_at_mut((i + 1) * nz);
+        let upper_right = &rhead[i * nz..];
         for (b, &u) in upper_right.iter().enumerate() {
             right_t[b * m + i] = u;
         }
-        for r in i + 1..=last {
-            // Row r's entry in column i, then its columns i+1..=last, contiguous.
-            let li = (r - i - 1) * w + i + nz - r;
-            let l = tail[li] * inv;
-            tail[li] = l;
-            lower_t[i * nz + r - i - 1] = l;
-            if l != 0.0 {
-                axpy(&mut tail[li + 1..li + 1 + len], -l, upper);
-                // Rows above `right_first` have no border entries, nor gain any.
-                if i >= right_first {
-                    let ro = (r - i - 1) * nz;
+        // The rank-one update column by column: column j = i+1+d loses U(i, j)·L(·, i) on rows
+        // i+1..=last (contiguous). Entry by entry the same products and sums as a row-wise
+        // update, in the same order over pivots: the factors are bit-identical to it. A zero
+        // U(i, j) skips the column (whole cavitated regions, predictably).
+        for (d, &u) in urow[..len].iter().enumerate() {
+            if u != 0.0 {
+                let j = i + 1 + d;
+                let start = j * w + (i + 1) + nz - j;
+                axpy(&mut band[start..start + len], -u, &lcol[..len]);
+            }
+        }
+        // Rows above `right_first` have no border entries, nor gain any.
+        if i >= right_first {
+            for (d, &l) in lcol[..len].iter().enumerate() {
+                if l != 0.0 {
+                    let ro = d * nz;
                     axpy(&mut rtail[ro..ro + nz], -l, upper_right);
                 }
             }
@@ -418,7 +435,7 @@ fn eliminate(p: Parts<'_>) -> Result<(), BandRefusal> {
             let l = row[i] * inv;
             row[i] = l;
             if l != 0.0 {
-                axpy(&mut row[i + 1..i + 1 + len], -l, upper);
+                axpy(&mut row[i + 1..i + 1 + len], -l, &urow[..len]);
                 axpy(&mut corner[a * nz..(a + 1) * nz], -l, upper_right);
             }
         }
