@@ -265,14 +265,30 @@ impl BandLu {
         let Some(corner) = &self.corner_lu else {
             return;
         };
-        // Forward: unit lower factor by columns, then the border rows.
-        for i in 0..m {
-            let len = nz.min(m - 1 - i);
-            let l = &self.lower_t[i * nz..i * nz + len];
-            for x in b.chunks_exact_mut(n).take(k) {
+        // Forward: unit lower factor by columns, then the border rows. (One right-hand side
+        // without the per-column iterator over them: a tenth of a solve.)
+        if k == 1 {
+            let x = &mut b[..n];
+            for i in 0..m {
+                let len = nz.min(m - 1 - i);
                 let xi = x[i];
                 if xi != 0.0 {
-                    axpy(&mut x[i + 1..i + 1 + len], -xi, l);
+                    axpy(
+                        &mut x[i + 1..i + 1 + len],
+                        -xi,
+                        &self.lower_t[i * nz..i * nz + len],
+                    );
+                }
+            }
+        } else {
+            for i in 0..m {
+                let len = nz.min(m - 1 - i);
+                let l = &self.lower_t[i * nz..i * nz + len];
+                for x in b.chunks_exact_mut(n).take(k) {
+                    let xi = x[i];
+                    if xi != 0.0 {
+                        axpy(&mut x[i + 1..i + 1 + len], -xi, l);
+                    }
                 }
             }
         }
@@ -296,6 +312,22 @@ impl BandLu {
                     axpy(&mut x[rf..m], -yb, r);
                 }
             }
+        }
+        if k == 1 {
+            let x = &mut b[..n];
+            for i in (0..m).rev() {
+                let lo = i.saturating_sub(nz);
+                let xi = x[i] * self.inv_pivot[i];
+                x[i] = xi;
+                if xi != 0.0 {
+                    axpy(
+                        &mut x[lo..i],
+                        -xi,
+                        &self.upper_t[i * nz + lo + nz - i..(i + 1) * nz],
+                    );
+                }
+            }
+            return;
         }
         for i in (0..m).rev() {
             let lo = i.saturating_sub(nz);
