@@ -421,10 +421,9 @@ fn eliminate(p: Parts<'_>) -> Result<(), BandRefusal> {
         let len = last - i;
         // Column i below the diagonal: the multipliers (contiguous in column-major storage).
         let col = &mut band[i * w + nz + 1..i * w + nz + 1 + len];
-        for (d, x) in col.iter_mut().enumerate() {
-            let l = *x * inv;
-            *x = l;
-            lcol[d] = l;
+        for (x, l) in col.iter_mut().zip(lcol.iter_mut()) {
+            *x *= inv;
+            *l = *x;
         }
         lower_t[i * nz..i * nz + len].copy_from_slice(&lcol[..len]);
         // Row i right of the diagonal: U(i, i+1+d) sits in column i+1+d, d+1 above its
