@@ -60,10 +60,15 @@ pub struct BandLu {
     /// First band row with an entry in a border column (the border columns fill from there;
     /// `m` when the border is a column of feed cells, which nothing depends on).
     right_first: usize,
-    /// Band part: unit lower factor below the diagonal, upper factor on and above it.
+    /// Band part during the elimination (column-major, see above); each column is cleared
+    /// once final (its factors are copied into the substitution layouts).
     band: Vec<f64>,
-    /// Band rows × border columns (m × nz, row-major): the upper factor's border.
+    /// Band rows × border columns (m × nz, row-major) during the elimination: the upper
+    /// factor's border; each row is cleared once final, as the band's columns.
     right: Vec<f64>,
+    /// `band` and `right` are all zero at their current sizes (a completed elimination leaves
+    /// them so): the next factorization skips their reset, 0.85 MB of writes on 12 × 240.
+    scratch_clean: bool,
     /// Border rows × band columns (nz × m, row-major): the lower factor's border.
     bottom: Vec<f64>,
     /// Reciprocal pivots of the band part.
@@ -133,8 +138,11 @@ impl BandLu {
         self.shift = shift;
         // Border rows are read from this column on; with a cut they are zero before it.
         let bottom_from = if cut.is_some() { m - nz } else { 0 };
-        reset(&mut self.band, m * w);
-        reset(&mut self.right, m * nz);
+        if !(self.scratch_clean && self.band.len() == m * w && self.right.len() == m * nz) {
+            reset(&mut self.band, m * w);
+            reset(&mut self.right, m * nz);
+        }
+        self.scratch_clean = false;
         self.bottom.resize(nz * m, 0.0);
         for a in 0..nz {
             self.bottom[a * m + bottom_from..(a + 1) * m].fill(0.0);
@@ -211,6 +219,7 @@ impl BandLu {
             BandRefusal::SmallPivot(i) => BandRefusal::SmallPivot((i + shift) % n),
             e => e,
         })?;
+        self.scratch_clean = true;
         let lu = DMatrix::from_row_slice(nz, nz, &self.corner).lu();
         if !lu.is_invertible() {
             return Err(BandRefusal::SingularBorder);
@@ -458,18 +467,21 @@ fn eliminate(p: Parts<'_>) -> Result<(), BandRefusal> {
                 }
             }
         }
-        if i < bottom_first {
-            continue;
-        }
-        for a in 0..nz {
-            let row = &mut bottom[a * m..(a + 1) * m];
-            let l = row[i] * inv;
-            row[i] = l;
-            if l != 0.0 {
-                axpy(&mut row[i + 1..i + 1 + len], -l, &urow[..len]);
-                axpy(&mut corner[a * nz..(a + 1) * nz], -l, upper_right);
+        if i >= bottom_first {
+            for a in 0..nz {
+                let row = &mut bottom[a * m..(a + 1) * m];
+                let l = row[i] * inv;
+                row[i] = l;
+                if l != 0.0 {
+                    axpy(&mut row[i + 1..i + 1 + len], -l, &urow[..len]);
+                    axpy(&mut corner[a * nz..(a + 1) * nz], -l, upper_right);
+                }
             }
         }
+        // Column i of the band and row i of the border are final and copied: clear them
+        // (in cache now) for the next factorization.
+        band[i * w..(i + 1) * w].fill(0.0);
+        right[i * nz..(i + 1) * nz].fill(0.0);
     }
     Ok(())
 }
@@ -634,9 +646,11 @@ mod tests {
                 (0..0, Some(nc / 3)),
                 (nc / 2..nc / 2 + 2, Some(nc - 1)),
             ];
+            // One workspace for all cases: each factorization starts from the scratch the last
+            // one cleared.
+            let mut lu = BandLu::default();
             for (cavitated, groove) in cases {
                 let v = film_like(&pattern, (nz * 1000 + nc) as u64, cavitated.clone(), groove);
-                let mut lu = BandLu::default();
                 lu.factorize(&pattern, &v).unwrap();
                 if let Some(g) = groove {
                     // A feed column across the width is the border: a pure band.
@@ -687,5 +701,15 @@ mod tests {
         let mut x = vec![1.0; 64];
         lu.solve_in_place(&mut x);
         assert!(x.iter().all(|&v| v == 1.0));
+        // The next one starts from a clean scratch again (the refusal left it half used).
+        let good = film_like(&pattern, 3, 0..0, None);
+        lu.factorize(&pattern, &good).unwrap();
+        let mut fresh = BandLu::default();
+        fresh.factorize(&pattern, &good).unwrap();
+        let b: Vec<f64> = (0..64).map(|i| (i as f64 * 0.37).sin()).collect();
+        let (mut x1, mut x2) = (b.clone(), b.clone());
+        lu.solve_in_place(&mut x1);
+        fresh.solve_in_place(&mut x2);
+        assert_eq!(x1, x2);
     }
 }
