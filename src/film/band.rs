@@ -156,10 +156,43 @@ impl BandLu {
         }
         let mut bottom_first = m;
         let mut right_first = m;
+        // Interior band columns (new index c in nz..m−nz): every neighbour lies in the band at
+        // a fixed offset from the diagonal (the shift is a whole number of columns of cells),
+        // so the entries go straight to their places.
+        let offset = {
+            let mut o = [0usize; 5];
+            o[SELF] = nz;
+            o[JM] = 0;
+            o[JP] = 2 * nz;
+            o[KM] = nz - 1;
+            o[KP] = nz + 1;
+            o
+        };
+        for c in nz..m.saturating_sub(nz) {
+            let c0 = if c + shift >= n {
+                c + shift - n
+            } else {
+                c + shift
+            };
+            let (nb, slots) = (&pattern.neighbours[c0], &pattern.slots[c0]);
+            let mut cmax = 0.0f64;
+            for d in 0..5 {
+                if nb[d] == NONE {
+                    continue;
+                }
+                let v = values[slots[d]];
+                cmax = cmax.max(v.abs());
+                self.band[c * w + offset[d]] = v;
+            }
+            self.col_max[c] = cmax;
+        }
         for c0 in 0..n {
             // (c0 − shift) mod n without a division per entry: a sixth of a factorization.
             let wrap = |i: usize| if i >= shift { i - shift } else { i + n - shift };
             let c = wrap(c0);
+            if c >= nz && c + nz < m {
+                continue;
+            }
             for d in 0..5 {
                 let r0 = pattern.neighbours[c0][d];
                 if r0 == NONE {
