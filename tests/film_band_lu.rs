@@ -9,14 +9,14 @@
 //! move the steps within their own tolerances (film residual 1e-8, force balance 1e-6 of the
 //! load); on these cases they took the same ones and agreed to 5e-11, so 1e-8 is kept.
 
-use lubeopt::cycle::{run_cycles, CycleResult, CycleSettings, LoadDiagram};
+use lubeopt::cycle::{CycleResult, LoadDiagram};
 use lubeopt::elastic::LayerCompliance;
 use lubeopt::film::*;
 use std::f64::consts::PI;
 use std::sync::Arc;
 
 mod common_film;
-use common_film::{compare, compare_equilibria, compare_steps, states, synthetic};
+use common_film::{compare, compare_equilibria, compare_steps, one_cycle, states, synthetic};
 
 const STEADY_TOL: f64 = 1e-8;
 const CYCLE_TOL: f64 = 1e-8;
@@ -96,18 +96,7 @@ fn equilibrium_agrees_with_the_sparse_lu() {
 }
 
 fn cycle(p: &FilmProblem, band: bool, diagram: &LoadDiagram, step_deg: f64) -> CycleResult {
-    let mut s = FilmSolver::with_problem(p.clone(), settings(band)).unwrap();
-    run_cycles(
-        &mut s,
-        diagram,
-        CycleSettings {
-            step_deg,
-            max_cycles: 1,
-            ..Default::default()
-        },
-        |_| {},
-    )
-    .unwrap()
+    one_cycle(p, settings(band), diagram, step_deg).0
 }
 
 /// One engine cycle on the synthetic main-bearing diagram (cavitated sectors: the ring is cut)

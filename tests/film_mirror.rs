@@ -8,14 +8,14 @@
 //! Newton iteration stops (film tolerance 1e-10 steady, 1e-8 in a time step). Quantities
 //! that vanish by symmetry (moments) are compared with the force times the width instead.
 
-use lubeopt::cycle::{run_cycles, CycleResult, CycleSettings, LoadDiagram};
+use lubeopt::cycle::{CycleResult, LoadDiagram};
 use lubeopt::elastic::LayerCompliance;
 use lubeopt::film::*;
 use std::f64::consts::PI;
 use std::sync::Arc;
 
 mod common_film;
-use common_film::{compare, compare_equilibria, compare_steps, states, synthetic};
+use common_film::{compare, compare_equilibria, compare_steps, one_cycle, states, synthetic};
 
 const TOL: f64 = 1e-8;
 
@@ -133,18 +133,7 @@ fn equilibrium_agrees_with_the_full_grid() {
 }
 
 fn cycle(p: &FilmProblem, mirror: bool, diagram: &LoadDiagram, step_deg: f64) -> CycleResult {
-    let mut s = FilmSolver::with_problem(p.clone(), settings(mirror)).unwrap();
-    let r = run_cycles(
-        &mut s,
-        diagram,
-        CycleSettings {
-            step_deg,
-            max_cycles: 1,
-            ..Default::default()
-        },
-        |_| {},
-    )
-    .unwrap();
+    let (r, s) = one_cycle(p, settings(mirror), diagram, step_deg);
     assert_eq!(s.is_mirrored(), mirror, "the cycle left the half grid");
     r
 }

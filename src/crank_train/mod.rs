@@ -709,7 +709,9 @@ pub fn run_crank_train<S: JournalSupport>(
             // Degrees from the start of the run (the ramp's clock).
             let run_deg = (cycle - 1) as f64 * 720.0 + crank;
             let guess = predictor(&q, &q_prev);
-            let step = match train.step(supports, &system, run_deg, &q, &q_prev, guess, &mut wall) {
+            let mut step = match train
+                .step(supports, &system, run_deg, &q, &q_prev, guess, &mut wall)
+            {
                 Ok(s) => s,
                 Err(first) => {
                     substepped += 1;
@@ -766,7 +768,6 @@ pub fn run_crank_train<S: JournalSupport>(
                 }
             };
             // The kept state's friction and flows (the trials' were left out).
-            let mut step = step;
             let done: Vec<Result<FilmSolution, FilmError>> = supports
                 .par_iter_mut()
                 .zip(std::mem::take(&mut step.sols))

@@ -2,7 +2,7 @@
 //! check one solver path against another (mirror half vs full grid, band vs sparse LU).
 #![allow(dead_code)]
 
-use lubeopt::cycle::{CycleResult, LoadDiagram};
+use lubeopt::cycle::{run_cycles, CycleResult, CycleSettings, LoadDiagram};
 use lubeopt::film::*;
 
 /// Largest relative difference of a against b over named values; `floor` guards zeros.
@@ -188,4 +188,27 @@ pub fn compare_equilibria(a: &mut FilmSolver, b: &mut FilmSolver, p: &FilmProble
     let de = (ea.state.ex_m - eb.state.ex_m).hypot(ea.state.ey_m - eb.state.ey_m) / c;
     eprintln!("{:?}: position difference {de:e} c", p.grid);
     (de, compare(&ea.solution, &eb.solution, p.geometry.length_m))
+}
+
+/// One cycle of `diagram` at `step_deg` on a fresh solver of `p` with `settings`; the solver is
+/// returned too, for checks of its state afterwards.
+pub fn one_cycle(
+    p: &FilmProblem,
+    settings: FilmSettings,
+    diagram: &LoadDiagram,
+    step_deg: f64,
+) -> (CycleResult, FilmSolver) {
+    let mut s = FilmSolver::with_problem(p.clone(), settings).unwrap();
+    let r = run_cycles(
+        &mut s,
+        diagram,
+        CycleSettings {
+            step_deg,
+            max_cycles: 1,
+            ..Default::default()
+        },
+        |_| {},
+    )
+    .unwrap();
+    (r, s)
 }
