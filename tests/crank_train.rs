@@ -196,7 +196,25 @@ fn film_train(
     lubeopt::crank_train::CrankTrainResult,
     Pins,
 ) {
-    use lubeopt::film::{FilmPattern, FilmSettings, FilmSolver, Grid};
+    film_train_on(
+        lubeopt::film::Grid {
+            n_axial: 8,
+            n_circ: 64,
+        },
+        settings,
+    )
+}
+
+/// The default engine's 1900 rpm condition on films of `grid`.
+fn film_train_on(
+    grid: lubeopt::film::Grid,
+    settings: CrankTrainSettings,
+) -> (
+    lubeopt::study::Study,
+    lubeopt::crank_train::CrankTrainResult,
+    Pins,
+) {
+    use lubeopt::film::{FilmPattern, FilmSettings, FilmSolver};
     use lubeopt::study::{DesignOverrides, Study};
     let study = Study::parse(
         lubeopt::study::DEFAULT_ENGINE_STUDY,
@@ -204,10 +222,6 @@ fn film_train(
     )
     .unwrap();
     let cond = study.condition("1900rpm").unwrap().clone();
-    let grid = Grid {
-        n_axial: 8,
-        n_circ: 64,
-    };
     let pattern = std::sync::Arc::new(FilmPattern::new(grid).unwrap());
     let t = cond.oil_temperature_c + cond.temperature_rise_c;
     let mut films: Vec<FilmSolver> = (1..=7)
@@ -295,5 +309,71 @@ fn seven_films_carry_the_engine_with_loads_between_the_determinate_and_rigid_lim
             "MB{} peak {coupled} N outside [{lo}, {hi}] ± 10 %",
             j + 1
         );
+    }
+}
+
+#[test]
+fn start_up_cycles_on_half_grids_reach_the_cold_start_periodic_cycle_sooner() {
+    // The train on 12 × 96 films at 8°, cold (ramp from centred journals) and after one
+    // start-up cycle on 6 × 48 films whose shaft state and films carry over: the same
+    // periodic cycle, the warm run in fewer cycles on the fine grids. Tolerance as for one
+    // bearing (tests/cycle_single_bearing.rs): each run is within about its last periodicity
+    // residual r (in clearances) of the periodic orbit and a film's h_min moves no more than
+    // its journal edge, so per bearing |Δ min h_min| ≤ (r_cold + r_warm)·c, asserted with a
+    // factor 2.
+    let grid = lubeopt::film::Grid {
+        n_axial: 12,
+        n_circ: 96,
+    };
+    let run = |coarse_start_cycles: usize| {
+        let settings = CrankTrainSettings {
+            step_deg: 8.0,
+            max_cycles: 4,
+            coarse_start_cycles,
+            ..Default::default()
+        };
+        film_train_on(grid, settings).1
+    };
+    let (cold, warm) = (run(0), run(1));
+    assert!(cold.periodic && warm.periodic);
+    assert_eq!((cold.startup_cycles, warm.startup_cycles), (0, 1));
+    assert!(
+        warm.cycles < cold.cycles,
+        "warm start: {} fine cycles, cold: {}",
+        warm.cycles,
+        cold.cycles
+    );
+    let r = cold.periodicity_residual + warm.periodicity_residual;
+    let study = lubeopt::study::Study::parse(
+        lubeopt::study::DEFAULT_ENGINE_STUDY,
+        std::path::Path::new("default-engine.toml"),
+    )
+    .unwrap();
+    let cond = study.condition("1900rpm").unwrap().clone();
+    let t = cond.oil_temperature_c + cond.temperature_rise_c;
+    for j in 0..7 {
+        let c = study
+            .bearing_problem_at(
+                j + 1,
+                &cond,
+                &study.cases[0],
+                &lubeopt::study::DesignOverrides::default(),
+                grid,
+                t,
+            )
+            .geometry
+            .clearance_m;
+        let (a, b) = (
+            cold.bearings[j].summary.min_h_min_m,
+            warm.bearings[j].summary.min_h_min_m,
+        );
+        eprintln!(
+            "MB{}: min h_min cold {:.5} µm, warm {:.5} µm (bound {:.5} µm)",
+            j + 1,
+            a * 1e6,
+            b * 1e6,
+            2.0 * r * c * 1e6
+        );
+        assert!((a - b).abs() <= 2.0 * r * c, "MB{}: {a} vs {b}", j + 1);
     }
 }

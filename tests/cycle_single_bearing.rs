@@ -240,6 +240,61 @@ fn cycle_mass_balance_and_time_step_convergence() {
     assert!((a - b).abs() < 0.02 * b, "min h_min {a} (4°) vs {b} (2°)");
 }
 
+#[test]
+fn start_up_cycles_on_the_half_grid_reach_the_cold_start_periodic_cycle_sooner() {
+    // One bearing and diagram run cold (steady film under the 0° load) and after one
+    // start-up cycle on the half grid (6 × 60) whose journal and fill field carry over: both
+    // reach the same periodic cycle, the warm run in fewer cycles on the fine grid.
+    // Tolerance: each run ends within about its last periodicity residual r (in clearances) of
+    // the periodic orbit (the orbit's error contracts ~250× per cycle), and h_min moves no
+    // more than the journal does, so the two cycle minima may differ by (r_cold + r_warm)·c;
+    // asserted with a factor 2. The cycle-mean power likewise, relative.
+    // The shipped synthetic main-bearing diagram, at 1900 rpm: a cold start takes three
+    // cycles there.
+    let prob = bearing(groove(), Roughness::composite(0.5e-6));
+    let c = prob.geometry.clearance_m;
+    let diagram = LoadDiagram::from_csv(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("studies/load-diagrams/main-bearing-synthetic.csv"),
+    )
+    .unwrap();
+    let run = |coarse_start_cycles: usize| {
+        let mut s = FilmSolver::with_problem(prob.clone(), FilmSettings::default()).unwrap();
+        run_cycles(
+            &mut s,
+            &diagram,
+            CycleSettings {
+                step_deg: 4.0,
+                max_cycles: 6,
+                coarse_start_cycles,
+                ..Default::default()
+            },
+            |_| {},
+        )
+        .unwrap()
+    };
+    let (cold, warm) = (run(0), run(1));
+    assert!(cold.periodic && warm.periodic);
+    assert!(
+        warm.summary.cycles < cold.summary.cycles,
+        "warm start: {} fine cycles, cold: {}",
+        warm.summary.cycles,
+        cold.summary.cycles
+    );
+    let r = cold.summary.periodicity_residual + warm.summary.periodicity_residual;
+    let (a, b) = (cold.summary.min_h_min_m, warm.summary.min_h_min_m);
+    assert!(
+        (a - b).abs() <= 2.0 * r * c,
+        "min h_min {a} (cold) vs {b} (warm), residuals {r}"
+    );
+    let (pa, pb) = (
+        cold.summary.mean_hydraulic_power_w,
+        warm.summary.mean_hydraulic_power_w,
+    );
+    assert!((pa - pb).abs() <= 2.0 * r * pa, "power {pa} vs {pb} W");
+    assert!(warm.summary.mass_balance_error < 1e-6);
+}
+
 /// Independent reference: the short-bearing (Ocvirk) mobility solution, half-Sommerfeld,
 /// quasi-static, integrated with RK4 in time. With h = c − e·n(θ) and n = (cos θ, sin θ), the
 /// short-bearing pressure is p = (6η/h³)·max(v·n, 0)·(L²/4 − z²) with the "squeeze velocity"

@@ -49,8 +49,10 @@
 //!   inside the rigid clearance circle: an elastic shell recedes, and the journal now may
 //!   follow it, [`JournalSupport::admissible`].) A compliance matrix condensed from an FE
 //!   model of the housing works the same way (`[main_bearings] fe_compliance_*`).
-//! - The first cycle is a start-up (loads ramped from zero); periodicity is judged from the
-//!   second cycle on.
+//! - The first cycle is a start-up (loads ramped from zero), by default run on the films'
+//!   half grids, whose shaft state and films then carry over to the films' own grids
+//!   ([`CrankTrainSettings::coarse_start_cycles`]); periodicity is judged from the second
+//!   cycle on the own grids.
 //! - Cost: each Newton iteration solves all seven films; with exact film sensitivities a step
 //!   takes about five iterations (the film force is only piecewise smooth: the cavitation set
 //!   changes between iterations), and the film solves are >95 % of the time.
@@ -89,6 +91,14 @@ pub struct CrankTrainSettings {
     /// up smoothly over this many degrees of the first cycle (0: full loads from the start,
     /// with the journals at rest under their rigid-support loads).
     pub ramp_deg: f64,
+    /// Start-up cycles on the supports' half grids ([`JournalSupport::half_grid_copy`]), the
+    /// ramp included, before the cycles on their own grids, when `max_cycles` ≥ 2 and every
+    /// support has such a copy; the fine films then start from the start-up's shaft state and
+    /// films (journal states and fill fields carried over). Measured at 1900 rpm on 12 × 120
+    /// and 24 × 240: periodic after two fine cycles instead of three. They change only the
+    /// path to the periodic cycle; `cycles` counts the fine ones. A start-up that fails is
+    /// dropped and the run starts cold. 0: none.
+    pub coarse_start_cycles: usize,
 }
 
 impl Default for CrankTrainSettings {
@@ -101,6 +111,7 @@ impl Default for CrankTrainSettings {
             max_newton: 30,
             shaft_inertia: true,
             ramp_deg: 180.0,
+            coarse_start_cycles: 1,
         }
     }
 }
@@ -134,8 +145,11 @@ pub struct CrankTrainResult {
     pub bearings: Vec<CycleResult>,
     /// Per step of the last cycle: the forces on the whole shaft.
     pub balance: Vec<BalanceRecord>,
-    /// Cycles run.
+    /// Cycles run on the supports' own grids.
     pub cycles: usize,
+    /// Start-up cycles run before them on the half grids
+    /// ([`CrankTrainSettings::coarse_start_cycles`]; 0 when there were none or they failed).
+    pub startup_cycles: usize,
     /// Largest change of a journal's state at the cycle start between the last two cycles,
     /// in clearances.
     pub periodicity_residual: f64,
@@ -615,7 +629,7 @@ pub fn run_crank_train<S: JournalSupport>(
     pins: &(dyn Fn(f64) -> Vec<[f64; 2]> + Sync),
     omega: f64,
     settings: CrankTrainSettings,
-    mut progress: impl FnMut(f64),
+    progress: impl FnMut(f64),
 ) -> Result<CrankTrainResult, CrankTrainError> {
     let start = Instant::now();
     let invalid = |field: &'static str, value: f64, allowed: &str| CrankTrainError::Invalid {
@@ -646,6 +660,75 @@ pub fn run_crank_train<S: JournalSupport>(
     if settings.max_cycles == 0 {
         return Err(invalid("max_cycles", 0.0, ">= 1"));
     }
+    let mut startup = None;
+    if settings.coarse_start_cycles > 0 && settings.max_cycles >= 2 {
+        let copies: Option<Vec<S>> = supports.iter().map(|s| s.half_grid_copy()).collect();
+        if let Some(mut coarse) = copies {
+            let startup_settings = CrankTrainSettings {
+                max_cycles: settings.coarse_start_cycles,
+                coarse_start_cycles: 0,
+                ..settings
+            };
+            match march(
+                shaft,
+                &mut coarse,
+                pins,
+                omega,
+                startup_settings,
+                None,
+                |_| {},
+            ) {
+                Ok(m) => startup = Some((coarse, m.q, m.q_prev)),
+                Err(e) => {
+                    if crate::film::tracing() {
+                        eprintln!("start-up cycles on the half grids failed ({e}): cold start");
+                    }
+                }
+            }
+        }
+    }
+    let warm = startup.as_ref().map(|(coarse, q, q_prev)| Warm {
+        supports: coarse,
+        q,
+        q_prev,
+        cycles: settings.coarse_start_cycles,
+    });
+    let mut result = march(shaft, supports, pins, omega, settings, warm, progress)?.result;
+    result.wall_s = start.elapsed().as_secs_f64();
+    for b in &mut result.bearings {
+        b.summary.wall_s = result.wall_s;
+    }
+    Ok(result)
+}
+
+/// Where start-up cycles left the train: their supports (on the half grids), the shaft's
+/// last two levels and the cycles they ran.
+struct Warm<'a, S> {
+    supports: &'a [S],
+    q: &'a DVector<f64>,
+    q_prev: &'a DVector<f64>,
+    cycles: usize,
+}
+
+/// A finished march: the result and the shaft's last two levels.
+struct March {
+    result: CrankTrainResult,
+    q: DVector<f64>,
+    q_prev: DVector<f64>,
+}
+
+/// The cycles of [`run_crank_train`] (settings checked), from the start the settings give or
+/// from where start-up cycles left the train (`warm`).
+fn march<S: JournalSupport>(
+    shaft: &ReducedCrankshaft,
+    supports: &mut [S],
+    pins: &(dyn Fn(f64) -> Vec<[f64; 2]> + Sync),
+    omega: f64,
+    settings: CrankTrainSettings,
+    warm: Option<Warm<S>>,
+    mut progress: impl FnMut(f64),
+) -> Result<March, CrankTrainError> {
+    let start = Instant::now();
     let n_steps = (720.0 / settings.step_deg).round() as usize;
     let dt = settings.step_deg.to_radians() / omega;
     let force_scale = (0..n_steps)
@@ -672,7 +755,9 @@ pub fn run_crank_train<S: JournalSupport>(
     let nb = shaft.n_boundary;
     let p0 = train.pin_forces(0.0);
     let mut qb0 = DVector::zeros(nb);
-    if train.ramp_deg <= 0.0 {
+    if let Some(w) = &warm {
+        qb0.copy_from(&w.q.rows(0, nb));
+    } else if train.ramp_deg <= 0.0 {
         let (_, rigid) = shaft
             .static_rigid_supports(&p0)
             .map_err(|e| CrankTrainError::Singular(e.to_string()))?;
@@ -686,17 +771,30 @@ pub fn run_crank_train<S: JournalSupport>(
     let f0 = shaft
         .load_vector(&p0)
         .map_err(|e| CrankTrainError::Singular(e.to_string()))?;
-    let mut q = statics.full(&f0, &qb0);
+    let mut q = match &warm {
+        Some(w) => w.q.clone(),
+        None => statics.full(&f0, &qb0),
+    };
     for (j, (m, s)) in train.maps.iter().zip(supports.iter_mut()).enumerate() {
-        s.start(&m.state(&qb0), dt)
-            .map_err(|source| CrankTrainError::Support {
-                bearing: j + 1,
-                crank_deg: 0.0,
-                cycle: 1,
-                source,
-            })?;
+        // From the start-up film, or (none, or it refuses) from the steady film.
+        let carried = warm
+            .as_ref()
+            .is_some_and(|w| s.start_from(&w.supports[j], dt).is_ok());
+        if !carried {
+            s.start(&m.state(&qb0), dt)
+                .map_err(|source| CrankTrainError::Support {
+                    bearing: j + 1,
+                    crank_deg: 0.0,
+                    cycle: 1,
+                    source,
+                })?;
+        }
     }
-    let mut q_prev = q.clone();
+    let mut q_prev = warm
+        .as_ref()
+        .map_or_else(|| q.clone(), |w| w.q_prev.clone());
+    // Cycles already run before this march (the load ramp's clock).
+    let offset = warm.as_ref().map_or(0, |w| w.cycles);
     let mut cycle_start = qb0.clone();
     let mut result = CrankTrainResult::default();
     let mut wall = 0.0;
@@ -707,7 +805,7 @@ pub fn run_crank_train<S: JournalSupport>(
         for i in 1..=n_steps {
             let crank = i as f64 * settings.step_deg;
             // Degrees from the start of the run (the ramp's clock).
-            let run_deg = (cycle - 1) as f64 * 720.0 + crank;
+            let run_deg = (cycle - 1 + offset) as f64 * 720.0 + crank;
             let guess = predictor(&q, &q_prev);
             let mut step = match train
                 .step(supports, &system, run_deg, &q, &q_prev, guess, &mut wall)
@@ -858,11 +956,12 @@ pub fn run_crank_train<S: JournalSupport>(
     progress(1.0);
     result.support_wall_s = wall;
     result.wall_s = start.elapsed().as_secs_f64();
+    result.startup_cycles = offset;
     for b in &mut result.bearings {
         b.periodic = result.periodic;
         b.summary.wall_s = result.wall_s;
     }
-    Ok(result)
+    Ok(March { result, q, q_prev })
 }
 
 /// The Newton start of a step: linear extrapolation of the last two levels (measured: fewer

@@ -25,6 +25,29 @@ pub trait JournalSupport: Send {
     /// Starts implicit time steps of `dt_s` from the steady solution at `state`.
     fn start(&mut self, state: &JournalState, dt_s: f64) -> Result<(), FilmError>;
 
+    /// The same support on a coarser grid, for start-up cycles ([`Self::start_from`]);
+    /// `None` (the default) when there is none.
+    fn half_grid_copy(&self) -> Option<Self>
+    where
+        Self: Sized,
+    {
+        None
+    }
+
+    /// Starts implicit time steps of `dt_s` from where `coarse`, a [`Self::half_grid_copy`]
+    /// of this support, ended its start-up cycles (its state and history carried over). The
+    /// default refuses, and the caller then starts the support cold.
+    fn start_from(&mut self, _coarse: &Self, _dt_s: f64) -> Result<(), FilmError>
+    where
+        Self: Sized,
+    {
+        Err(FilmError::InvalidInput {
+            field: "transient start",
+            value: 0.0,
+            allowed: "a support with a coarser copy".into(),
+        })
+    }
+
     /// Solves the current time step at journal state `state`: force and moments the journal
     /// puts on the support (`force_n`, `moment_nm`) and their derivatives in `sensitivities`
     /// (with the tilt columns). A failed trial leaves the support at its last accepted step.
@@ -79,21 +102,18 @@ impl JournalSupport for FilmSolver {
     }
 
     fn start(&mut self, state: &JournalState, dt_s: f64) -> Result<(), FilmError> {
-        // Chord sensitivities (from the film's last LU): the train's Newton iteration stops on
-        // its force residual, so they change only its path. Measured at 1900 rpm on an idle
-        // machine: 10–16 % less time per run than exact ones, the same films to 1 nm.
-        let mut s = self.settings();
-        s.sensitivities = SensitivityMode::Approximate;
-        s.tilt_sensitivities = true;
-        // The bordered step's limits on a stale LU: 12 × 120 at 4°, 1900 rpm, 52 → 39 s CPU
-        // per run, the same films to 1e-5.
-        s.strict_lu_reuse_in_transients = true;
-        // Friction and flows only for the accepted state ([`JournalSupport::complete`]):
-        // 8 % of a coupled run went to those of trial states (perf, session 16).
-        s.friction_and_flows = false;
-        self.set_settings(s);
+        train_settings(self);
         self.solve(&self.admissible(*state))?;
         self.begin_transient(dt_s)
+    }
+
+    fn half_grid_copy(&self) -> Option<Self> {
+        FilmSolver::half_grid_copy(self)
+    }
+
+    fn start_from(&mut self, coarse: &Self, dt_s: f64) -> Result<(), FilmError> {
+        train_settings(self);
+        self.begin_transient_from(coarse, dt_s)
     }
 
     fn respond(&mut self, state: &JournalState) -> Result<FilmSolution, FilmError> {
@@ -157,6 +177,23 @@ impl JournalSupport for FilmSolver {
         s.friction_and_flows = true;
         self.set_settings(s);
     }
+}
+
+/// The film settings of a train's time steps.
+fn train_settings(film: &mut FilmSolver) {
+    // Chord sensitivities (from the film's last LU): the train's Newton iteration stops on
+    // its force residual, so they change only its path. Measured at 1900 rpm on an idle
+    // machine: 10–16 % less time per run than exact ones, the same films to 1 nm.
+    let mut s = film.settings();
+    s.sensitivities = SensitivityMode::Approximate;
+    s.tilt_sensitivities = true;
+    // The bordered step's limits on a stale LU: 12 × 120 at 4°, 1900 rpm, 52 → 39 s CPU
+    // per run, the same films to 1e-5.
+    s.strict_lu_reuse_in_transients = true;
+    // Friction and flows only for the accepted state ([`JournalSupport::complete`]):
+    // 8 % of a coupled run went to those of trial states (perf, session 16).
+    s.friction_and_flows = false;
+    film.set_settings(s);
 }
 
 /// Moves a state into the disc |e| ≤ `e_max` at both edges z = ±`half` (hence everywhere

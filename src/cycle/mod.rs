@@ -42,6 +42,15 @@ pub struct CycleSettings {
     pub force_tolerance: f64,
     /// Journal mass, kg (0: quasi-static force balance).
     pub journal_mass_kg: f64,
+    /// Start-up cycles on the half grid ([`FilmSolver::half_grid_copy`]) before the cycles on
+    /// the film's own grid, when `max_cycles` ≥ 2 and the grid can be halved: they bring the
+    /// orbit near its periodic state at a fifth of the cost, so that the second cycle on the
+    /// fine grid is periodic where a cold start needs three (measured on the representative
+    /// bearing: the orbit's distance from its periodic state falls ~250× per cycle, and a
+    /// cold start's first cycle ends 3e-3 of the clearance away against a tolerance of 1e-3).
+    /// They change only the path to the periodic cycle, not the cycle; `cycles` counts the
+    /// fine ones. A start-up that fails is dropped and the run starts cold. 0: none.
+    pub coarse_start_cycles: usize,
 }
 
 impl Default for CycleSettings {
@@ -52,6 +61,7 @@ impl Default for CycleSettings {
             periodicity_tolerance: 1e-3,
             force_tolerance: 1e-6,
             journal_mass_kg: 0.0,
+            coarse_start_cycles: 1,
         }
     }
 }
@@ -207,7 +217,7 @@ pub fn run_cycles(
     solver: &mut FilmSolver,
     diagram: &LoadDiagram,
     settings: CycleSettings,
-    mut progress: impl FnMut(f64),
+    progress: impl FnMut(f64),
 ) -> Result<CycleResult, CycleError> {
     let start = Instant::now();
     if !(settings.step_deg > 0.0
@@ -235,6 +245,61 @@ pub fn run_cycles(
             allowed: "> 0 (the crank angle advances with the journal)",
         });
     }
+    let warm = if settings.coarse_start_cycles > 0 && settings.max_cycles >= 2 {
+        solver.half_grid_copy().and_then(|mut coarse| {
+            let startup = CycleSettings {
+                max_cycles: settings.coarse_start_cycles,
+                coarse_start_cycles: 0,
+                ..settings
+            };
+            match march(&mut coarse, diagram, startup, None, |_| {}) {
+                Ok(m) => Some((coarse, m.end)),
+                Err(e) => {
+                    if crate::film::tracing() {
+                        eprintln!("start-up cycles on the half grid failed ({e}): cold start");
+                    }
+                    None
+                }
+            }
+        })
+    } else {
+        None
+    };
+    let warm = warm.as_ref().map(|(film, (state, previous))| Warm {
+        film,
+        state: *state,
+        previous: *previous,
+    });
+    let mut result = march(solver, diagram, settings, warm, progress)?.result;
+    result.summary.wall_s = start.elapsed().as_secs_f64();
+    Ok(result)
+}
+
+/// A finished march: the result and the journal's last two states (current, previous).
+struct March {
+    result: CycleResult,
+    end: (JournalState, JournalState),
+}
+
+/// Where start-up cycles left the bearing at 0°: their film (on the half grid) and the
+/// journal's last two states.
+#[derive(Clone, Copy)]
+struct Warm<'a> {
+    film: &'a FilmSolver,
+    state: JournalState,
+    previous: JournalState,
+}
+
+/// The cycles of [`run_cycles`] (settings checked), from the steady film under the load at 0°
+/// or from where start-up cycles left it (`warm`).
+fn march(
+    solver: &mut FilmSolver,
+    diagram: &LoadDiagram,
+    settings: CycleSettings,
+    warm: Option<Warm>,
+    mut progress: impl FnMut(f64),
+) -> Result<March, CycleError> {
+    let omega = solver.problem().speed_rad_s;
     let c = solver.problem().geometry.clearance_m;
     let n_steps = (720.0 / settings.step_deg).round() as usize;
     let dt = settings.step_deg.to_radians() / omega;
@@ -255,7 +320,9 @@ pub fn run_cycles(
     fs.tilt_sensitivities = moments;
     solver.set_settings(fs);
     let w0 = diagram.at(0.0);
-    let mut state = if w0[0].hypot(w0[1]) > 1e-6 * scale {
+    let mut state = if let Some(w) = warm {
+        w.state
+    } else if w0[0].hypot(w0[1]) > 1e-6 * scale {
         match crate::film::solve_equilibrium(
             solver,
             LoadTarget { force_n: w0 },
@@ -268,7 +335,7 @@ pub fn run_cycles(
     } else {
         JournalState::at(0.0, 0.0)
     };
-    if moments {
+    if moments && warm.is_none() {
         // The steady tilted state under the load and moment at 0°, if the film finds one.
         if let Ok(eq) = solve_force_moment_balance(
             solver,
@@ -283,14 +350,18 @@ pub fn run_cycles(
         }
     }
     solver.set_settings(fs);
-    solver.solve(&state).map_err(film_err(0.0, 1))?;
-    solver.begin_transient(dt).map_err(film_err(0.0, 1))?;
+    // From the start-up film (journal and fill field), or from the steady film at `state`.
+    let carried = warm.is_some_and(|w| solver.begin_transient_from(w.film, dt).is_ok());
+    if !carried {
+        solver.solve(&state).map_err(film_err(0.0, 1))?;
+        solver.begin_transient(dt).map_err(film_err(0.0, 1))?;
+    }
 
     let eq_settings = EquilibriumSettings {
         tolerance: settings.force_tolerance,
         max_iterations: 30,
     };
-    let mut prev = state;
+    let mut prev = warm.map_or(state, |w| w.previous);
     let mut cycle_start = state;
     let mut result = CycleResult::default();
     for cycle in 1..=settings.max_cycles {
@@ -443,8 +514,10 @@ pub fn run_cycles(
     }
     progress(1.0);
     solver.end_transient();
-    result.summary.wall_s = start.elapsed().as_secs_f64();
-    Ok(result)
+    Ok(March {
+        result,
+        end: (state, prev),
+    })
 }
 
 /// Advances one step of length `dt` from crank angle `crank0` in `n_sub` backward-Euler

@@ -962,6 +962,45 @@ impl FilmSolver {
         self.set_time_step(dt_s)
     }
 
+    /// Starts implicit time steps of `dt_s` from the last solved state of `coarse`, a
+    /// [`FilmSolver::half_grid_copy`] of this film that has run through time steps (start-up
+    /// cycles): its journal state and its fill field θ, interpolated onto this grid, are the
+    /// initial condition (one backward-Euler step, then BDF2), so the film's history is carried
+    /// over as well as the journal's position. A steady solve would replace the cavitated
+    /// regions' content by the steady one, whose memory decays over a whole cycle (oil moves
+    /// round the bearing at half the journal speed).
+    pub fn begin_transient_from(
+        &mut self,
+        coarse: &FilmSolver,
+        dt_s: f64,
+    ) -> Result<(), FilmError> {
+        let g = self.problem.grid;
+        let cg = coarse.problem.grid;
+        if !coarse.has_warm_start || cg.n_axial * 2 != g.n_axial || cg.n_circ * 2 != g.n_circ {
+            return Err(FilmError::InvalidInput {
+                field: "transient start",
+                value: cg.cells() as f64,
+                allowed: "a solved film on half the cells each way".into(),
+            });
+        }
+        let st = coarse.last_state;
+        self.leave_mirror_if_needed(&st);
+        if !coarse.mirror_face {
+            self.leave_mirror();
+        }
+        self.prolongate(coarse);
+        for c in 0..self.u.len() {
+            if self.is_supply[c] {
+                self.u[c] = self.supply[c];
+            }
+        }
+        self.update_geometry(&st)?;
+        let mut sol = FilmSolution::default();
+        self.record_mass(&mut sol, &st);
+        self.tangent_state = None;
+        self.begin_transient(dt_s)
+    }
+
     /// Sets the length of the next time step, s.
     pub fn set_time_step(&mut self, dt_s: f64) -> Result<(), FilmError> {
         if !(dt_s > 0.0 && dt_s.is_finite()) {
@@ -1822,32 +1861,56 @@ impl FilmSolver {
     /// The coarser companion film (half the cells each way), built on first use; `None` when
     /// the grid is too coarse to halve (below 6 × 48 cells after halving).
     pub(crate) fn coarse_solver(&mut self) -> Option<&mut FilmSolver> {
+        if self.coarse.is_none() {
+            // A warm start only: a deformation field, if any, is left out.
+            self.coarse = Some(Box::new(self.half_grid_workspace()?));
+        }
+        self.coarse.as_deref_mut()
+    }
+
+    /// A new workspace for the same film on half the cells each way (same settings, no fields
+    /// kept), for start-up cycles that only need to bring a transient near its periodic
+    /// state; `None` when the grid is too coarse to halve (below 6 × 48 cells after halving)
+    /// or a prescribed deformation field ([`FilmSolver::set_deformation`]) belongs to this
+    /// grid.
+    pub fn half_grid_copy(&self) -> Option<FilmSolver> {
+        if self.deformation.is_some() {
+            return None;
+        }
+        self.half_grid_workspace()
+    }
+
+    fn half_grid_workspace(&self) -> Option<FilmSolver> {
         let g = self.problem.grid;
         let (nz, nc) = (g.n_axial, g.n_circ);
         if nz % 2 != 0 || nc % 2 != 0 || nz / 2 < 6 || nc / 2 < 48 {
             return None;
         }
-        if self.coarse.is_none() {
-            let mut p = self.problem.clone();
-            p.grid = Grid {
-                n_axial: nz / 2,
-                n_circ: nc / 2,
-            };
-            let settings = FilmSettings {
-                keep_fields: false,
-                ..self.settings
-            };
-            self.coarse = Some(Box::new(FilmSolver::with_problem(p, settings).ok()?));
-        }
-        self.coarse.as_deref_mut()
+        let mut p = self.problem.clone();
+        p.grid = Grid {
+            n_axial: nz / 2,
+            n_circ: nc / 2,
+        };
+        let settings = FilmSettings {
+            keep_fields: false,
+            ..self.settings
+        };
+        FilmSolver::with_problem(p, settings).ok()
     }
 
     /// Interpolates the coarse companion's universal variable onto this grid (linear in θ,
     /// piecewise constant across the width) and marks it as the warm start.
     pub(crate) fn prolongate_from_coarse(&mut self) {
-        let Some(coarse) = self.coarse.as_deref() else {
+        let Some(coarse) = self.coarse.take() else {
             return;
         };
+        self.prolongate(&coarse);
+        self.coarse = Some(coarse);
+    }
+
+    /// Interpolates the universal variable of `coarse` (a film on half the cells each way)
+    /// onto this grid and marks it as the warm start.
+    fn prolongate(&mut self, coarse: &FilmSolver) {
         let (nz, nc) = (self.nz, self.problem.grid.n_circ);
         let (nzc, ncc) = (coarse.nz, nc / 2);
         let uc = &coarse.u;
