@@ -83,9 +83,61 @@ pub(crate) struct CoefficientTable {
     /// 1/dh (the lookup multiplies: three divisions per lookup were a tenth of a geometry
     /// update).
     inv_dh: f64,
-    /// Per node: NF values, NF right derivatives, NF left derivatives. One-sided derivatives
-    /// keep the interpolant exact on either side of the kink at h = 0.5σ, which is a node.
-    nodes: Vec<[f64; 3 * NF]>,
+    /// The interpolation data by interval, grouped by what each lookup needs.
+    intervals: Intervals,
+}
+
+/// One function on one interval [hᵢ, hᵢ₊₁] of the table: [vᵢ, v'ᵢ⁺, vᵢ₊₁, v'ᵢ₊₁⁻], the four
+/// numbers its cubic Hermite interpolation reads (value and right derivative at the left node,
+/// value and left derivative at the right one). One-sided derivatives keep the interpolant
+/// exact on either side of the kink at h = 0.5σ, which is a node.
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C, align(32))]
+struct One([f64; 4]);
+
+/// Two functions on one interval, [`One`] after [`One`], on one cache line.
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C, align(64))]
+struct Two([f64; 8]);
+
+/// The table by interval, the functions grouped by the lookups of a geometry update so that
+/// each reads one cache line: a cell's expected gap; a θ-face's kx and Couette gap; a z-face's
+/// kz; and the outputs' shear terms. (Stored by node, a lookup touched four or five lines of a
+/// table of ~1 MB per film, and the tilted films' lookups, scattered along the table, were a
+/// fifth of a coupled run.)
+#[derive(Clone, Debug, Default)]
+struct Intervals {
+    ht: Vec<One>,
+    kz: Vec<One>,
+    kx_hc: Vec<Two>,
+    shear_fp: Vec<Two>,
+}
+
+/// The cubic Hermite basis at one h: weights of [`One`]'s four numbers for the value and for
+/// the derivative.
+#[derive(Clone, Copy)]
+struct Basis {
+    h00: f64,
+    h10: f64,
+    h01: f64,
+    h11: f64,
+    d00: f64,
+    d10: f64,
+    d01: f64,
+    d11: f64,
+    dh: f64,
+}
+
+impl Basis {
+    /// Value and derivative from one function's four numbers.
+    #[inline(always)]
+    fn apply(&self, r: &[f64]) -> (f64, f64) {
+        let dh = self.dh;
+        (
+            self.h00 * r[0] + self.h10 * dh * r[1] + self.h01 * r[2] + self.h11 * dh * r[3],
+            self.d00 * r[0] + self.d10 * r[1] + self.d01 * r[2] + self.d11 * r[3],
+        )
+    }
 }
 
 impl CoefficientTable {
@@ -116,7 +168,7 @@ impl CoefficientTable {
                 h0: 0.0,
                 dh: 1.0,
                 inv_dh: 1.0,
-                nodes: Vec::new(),
+                intervals: Intervals::default(),
             };
         }
         // Spacing: c/2000 and at most σ/20, so that the quartic interpolation error of the
@@ -134,7 +186,7 @@ impl CoefficientTable {
         };
         let n = ((3.0 * c - h0) / dh).ceil() as usize + 2;
         let eps = 1e-3 * dh;
-        let nodes = (0..n)
+        let nodes: Vec<[f64; 3 * NF]> = (0..n)
             .map(|i| {
                 let h = h0 + i as f64 * dh;
                 let v = exact.at(h);
@@ -150,13 +202,25 @@ impl CoefficientTable {
                 node
             })
             .collect();
+        let mut intervals = Intervals::default();
+        for (a, b) in nodes.iter().zip(nodes.iter().skip(1)) {
+            let one = |k: usize| [a[k], a[k + NF], b[k], b[k + 2 * NF]];
+            let two = |k: usize, l: usize| {
+                let (x, y) = (one(k), one(l));
+                [x[0], x[1], x[2], x[3], y[0], y[1], y[2], y[3]]
+            };
+            intervals.kx_hc.push(Two(two(0, 2)));
+            intervals.kz.push(One(one(1)));
+            intervals.shear_fp.push(Two(two(3, 4)));
+            intervals.ht.push(One(one(5)));
+        }
         Self {
             exact,
             closed_form,
             h0,
             dh,
             inv_dh: 1.0 / dh,
-            nodes,
+            intervals,
         }
     }
 
@@ -165,57 +229,133 @@ impl CoefficientTable {
     #[inline(always)]
     pub fn eval(&self, h: f64) -> Coeffs {
         if self.closed_form {
-            let c = self.exact.c;
-            let hh = h / c;
-            let h2 = hh * hh;
-            return Coeffs {
-                kx: h2 * hh,
-                kz: h2 * hh,
-                hc: hh,
-                dkx: 3.0 * h2 / c,
-                dkz: 3.0 * h2 / c,
-                dhc: 1.0 / c,
-                shear: 1.0 / h,
-                phi_fp: 1.0,
-                ht: hh,
-                dht: 1.0 / c,
-            };
+            return self.closed(h);
         }
+        let Some((i, bs)) = self.locate(h) else {
+            return self.direct(h);
+        };
+        let iv = &self.intervals;
+        let (kx, dkx) = bs.apply(&iv.kx_hc[i].0[..4]);
+        let (hc, dhc) = bs.apply(&iv.kx_hc[i].0[4..]);
+        let (kz, dkz) = bs.apply(&iv.kz[i].0);
+        let (shear, _) = bs.apply(&iv.shear_fp[i].0[..4]);
+        let (phi_fp, _) = bs.apply(&iv.shear_fp[i].0[4..]);
+        let (ht, dht) = bs.apply(&iv.ht[i].0);
+        Coeffs {
+            kx,
+            kz,
+            hc,
+            dkx,
+            dkz,
+            dhc,
+            shear,
+            phi_fp,
+            ht,
+            dht,
+        }
+    }
+
+    /// Expected gap h_T/c and its derivative at h (a cell's storage): [`Self::eval`]'s `ht`,
+    /// `dht`, reading one cache line.
+    #[inline(always)]
+    pub fn expected_gap(&self, h: f64) -> (f64, f64) {
+        if self.closed_form {
+            let c = self.closed(h);
+            return (c.ht, c.dht);
+        }
+        match self.locate(h) {
+            Some((i, bs)) => bs.apply(&self.intervals.ht[i].0),
+            None => {
+                let c = self.direct(h);
+                (c.ht, c.dht)
+            }
+        }
+    }
+
+    /// Circumferential conductance and Couette gap with their derivatives at h (a θ-face):
+    /// [`Self::eval`]'s `(kx, dkx, hc, dhc)`, reading one cache line.
+    #[inline(always)]
+    pub fn theta_face(&self, h: f64) -> (f64, f64, f64, f64) {
+        if self.closed_form {
+            let c = self.closed(h);
+            return (c.kx, c.dkx, c.hc, c.dhc);
+        }
+        match self.locate(h) {
+            Some((i, bs)) => {
+                let r = &self.intervals.kx_hc[i].0;
+                let (kx, dkx) = bs.apply(&r[..4]);
+                let (hc, dhc) = bs.apply(&r[4..]);
+                (kx, dkx, hc, dhc)
+            }
+            None => {
+                let c = self.direct(h);
+                (c.kx, c.dkx, c.hc, c.dhc)
+            }
+        }
+    }
+
+    /// Axial conductance and its derivative at h (a z-face): [`Self::eval`]'s `kz`, `dkz`.
+    #[inline(always)]
+    pub fn axial_face(&self, h: f64) -> (f64, f64) {
+        if self.closed_form {
+            let c = self.closed(h);
+            return (c.kz, c.dkz);
+        }
+        match self.locate(h) {
+            Some((i, bs)) => bs.apply(&self.intervals.kz[i].0),
+            None => {
+                let c = self.direct(h);
+                (c.kz, c.dkz)
+            }
+        }
+    }
+
+    /// The interval of h and the Hermite basis there; `None` outside the table.
+    #[inline(always)]
+    fn locate(&self, h: f64) -> Option<(usize, Basis)> {
         let x = (h - self.h0) * self.inv_dh;
         // x ≥ 0 here, so truncation is the floor (and cheaper than the libm call).
-        if !(x >= 0.0 && x < (self.nodes.len() - 1) as f64) {
-            return self.direct(h);
+        if !(x >= 0.0 && x < self.intervals.ht.len() as f64) {
+            return None;
         }
         let i = x as usize;
         let t = x - i as f64;
-        let (a, b) = (&self.nodes[i], &self.nodes[i + 1]);
         // Cubic Hermite basis and its derivative.
         let t2 = t * t;
         let t3 = t2 * t;
-        let h00 = 2.0 * t3 - 3.0 * t2 + 1.0;
-        let h10 = t3 - 2.0 * t2 + t;
-        let h01 = -2.0 * t3 + 3.0 * t2;
-        let h11 = t3 - t2;
-        let d00 = (6.0 * t2 - 6.0 * t) * self.inv_dh;
-        let d10 = 3.0 * t2 - 4.0 * t + 1.0;
-        let d01 = (-6.0 * t2 + 6.0 * t) * self.inv_dh;
-        let d11 = 3.0 * t2 - 2.0 * t;
-        let dh = self.dh;
-        // Right derivative at the left node, left derivative at the right node.
-        let val =
-            |k: usize| h00 * a[k] + h10 * dh * a[k + NF] + h01 * b[k] + h11 * dh * b[k + 2 * NF];
-        let der = |k: usize| d00 * a[k] + d10 * a[k + NF] + d01 * b[k] + d11 * b[k + 2 * NF];
+        Some((
+            i,
+            Basis {
+                h00: 2.0 * t3 - 3.0 * t2 + 1.0,
+                h10: t3 - 2.0 * t2 + t,
+                h01: -2.0 * t3 + 3.0 * t2,
+                h11: t3 - t2,
+                d00: (6.0 * t2 - 6.0 * t) * self.inv_dh,
+                d10: 3.0 * t2 - 4.0 * t + 1.0,
+                d01: (-6.0 * t2 + 6.0 * t) * self.inv_dh,
+                d11: 3.0 * t2 - 2.0 * t,
+                dh: self.dh,
+            },
+        ))
+    }
+
+    /// The smooth Newtonian film's closed forms (H³ and H).
+    #[inline(always)]
+    fn closed(&self, h: f64) -> Coeffs {
+        let c = self.exact.c;
+        let hh = h / c;
+        let h2 = hh * hh;
         Coeffs {
-            kx: val(0),
-            kz: val(1),
-            hc: val(2),
-            dkx: der(0),
-            dkz: der(1),
-            dhc: der(2),
-            shear: val(3),
-            phi_fp: val(4),
-            ht: val(5),
-            dht: der(5),
+            kx: h2 * hh,
+            kz: h2 * hh,
+            hc: hh,
+            dkx: 3.0 * h2 / c,
+            dkz: 3.0 * h2 / c,
+            dhc: 1.0 / c,
+            shear: 1.0 / h,
+            phi_fp: 1.0,
+            ht: hh,
+            dht: 1.0 / c,
         }
     }
 

@@ -843,6 +843,11 @@ impl FilmSolver {
         Self::new(problem, pattern, settings)
     }
 
+    /// The journal state of the last solve.
+    pub fn last_state(&self) -> JournalState {
+        self.last_state
+    }
+
     /// The problem this workspace solves.
     pub fn problem(&self) -> &FilmProblem {
         &self.problem
@@ -1327,21 +1332,21 @@ impl FilmSolver {
             for j in 0..nc {
                 let h = gap(cos_c[j], sin_c[j], 0.0);
                 let (pa, dpa) = contact.pressure_and_derivative(h, sigma);
-                let cc_h = table.eval(h);
-                let cf = table.eval(gap(cos_f[j], sin_f[j], 0.0));
+                let (ht, dht) = table.expected_gap(h);
+                let (kz, dkz) = table.axial_face(h);
+                let (kx, dkx, hc, dhc) = table.theta_face(gap(cos_f[j], sin_f[j], 0.0));
                 h_min = h_min.min(h);
                 let t_scale = th_face_factor[j] * d_zeta / d_theta;
                 let cells = j * nz..(j + 1) * nz;
                 h_cell[cells.clone()].fill(h);
                 pa_cell[cells.clone()].fill(pa);
                 dpa_cell[cells.clone()].fill(dpa);
-                ht_cell[cells.clone()].fill(cc_h.ht);
-                dht_cell[cells.clone()].fill(cc_h.dht);
-                t_th[cells.clone()].fill(cf.kx * t_scale);
-                a_th[cells.clone()].fill(s_speed * d_zeta * cf.hc);
-                dt_th[cells.clone()].fill(cf.dkx * t_scale);
-                da_th[cells].fill(s_speed * d_zeta * cf.dhc);
-                let (kz, dkz) = (cc_h.kz, cc_h.dkz);
+                ht_cell[cells.clone()].fill(ht);
+                dht_cell[cells.clone()].fill(dht);
+                t_th[cells.clone()].fill(kx * t_scale);
+                a_th[cells.clone()].fill(s_speed * d_zeta * hc);
+                dt_th[cells.clone()].fill(dkx * t_scale);
+                da_th[cells].fill(s_speed * d_zeta * dhc);
                 for (kf, &zf) in z_face_factor[..=nz].iter().enumerate() {
                     let idx = j * (nz + 1) + kf;
                     if kf == nz && mirror_face {
@@ -1373,18 +1378,16 @@ impl FilmSolver {
                 let (pa, dpa) = contact.pressure_and_derivative(h, sigma);
                 pa_cell[idx] = pa;
                 dpa_cell[idx] = dpa;
-                let cc_h = table.eval(h);
-                ht_cell[idx] = cc_h.ht;
-                dht_cell[idx] = cc_h.dht;
+                (ht_cell[idx], dht_cell[idx]) = table.expected_gap(h);
                 h_min = h_min.min(h);
                 // θ-face j+½: deformation interpolated from the two cells.
                 let dface = delta.map_or(0.0, |d| 0.5 * (d[idx] + d[jp * nz + k]));
                 let hf = gap(cf, sf, z) + dface;
-                let cf = table.eval(hf);
-                t_th[idx] = cf.kx * t_scale;
-                a_th[idx] = s_speed * d_zeta * cf.hc;
-                dt_th[idx] = cf.dkx * t_scale;
-                da_th[idx] = s_speed * d_zeta * cf.dhc;
+                let (kx, dkx, hc, dhc) = table.theta_face(hf);
+                t_th[idx] = kx * t_scale;
+                a_th[idx] = s_speed * d_zeta * hc;
+                dt_th[idx] = dkx * t_scale;
+                da_th[idx] = s_speed * d_zeta * dhc;
             }
             for (kf, &z) in z_f.iter().enumerate() {
                 let idx = j * (nz + 1) + kf;
@@ -1396,7 +1399,7 @@ impl FilmSolver {
                     t_z[idx] = 0.0;
                     dt_z[idx] = 0.0;
                     let hf = gap(cc, sc, z) + delta.map_or(0.0, |d| d[j * nz + nz - 1]);
-                    t_mid[j] = table.eval(hf).kz * d_theta / d_zeta;
+                    t_mid[j] = table.axial_face(hf).0 * d_theta / d_zeta;
                     continue;
                 }
                 let (dface, edge) = if kf == 0 {
@@ -1410,10 +1413,10 @@ impl FilmSolver {
                     )
                 };
                 let hf = gap(cc, sc, z) + dface;
-                let cf = table.eval(hf);
+                let (kz, dkz) = table.axial_face(hf);
                 let edge = edge * z_face_factor[kf];
-                t_z[idx] = edge * cf.kz * d_theta / d_zeta;
-                dt_z[idx] = edge * cf.dkz * d_theta / d_zeta;
+                t_z[idx] = edge * kz * d_theta / d_zeta;
+                dt_z[idx] = edge * dkz * d_theta / d_zeta;
             }
         }
         if sigma == 0.0 && h_min <= 0.0 {
