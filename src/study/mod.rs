@@ -901,6 +901,21 @@ impl Study {
             });
         }
         let peak = c.peak_pressure_mpa.expect("validated") * 1e6;
+        // The calibration integrates the closed cycle 61 times (2441 with an IMEP target), and
+        // a study asks for each condition's trace once per simulation (the optimizer: once per
+        // design): a fifth of an exploration's time went here (perf, session 17). It is a pure
+        // function of these inputs, so calibrated traces are kept for the process.
+        static CALIBRATED: std::sync::OnceLock<
+            std::sync::Mutex<std::collections::HashMap<String, PressureTrace>>,
+        > = std::sync::OnceLock::new();
+        let key = format!(
+            "{engine:?}|{peak:?}|{:?}|{:?}",
+            c.imep_mpa, c.manifold_pressure_bar
+        );
+        let memo = CALIBRATED.get_or_init(Default::default);
+        if let Some(t) = memo.lock().ok().and_then(|m| m.get(&key).cloned()) {
+            return Ok(t);
+        }
         let mut base = SyntheticPressure::default();
         if let Some(m) = c.manifold_pressure_bar {
             base.manifold_pa = m * 1e5;
@@ -916,7 +931,11 @@ impl Study {
                 &e.to_string(),
             )
         })?;
-        Ok(synth.trace(&engine, 0.5))
+        let trace = synth.trace(&engine, 0.5);
+        if let Ok(mut m) = memo.lock() {
+            m.insert(key, trace.clone());
+        }
+        Ok(trace)
     }
 
     /// Oil of a case (the design's oil when it overrides).
