@@ -83,6 +83,11 @@ pub(crate) struct CoefficientTable {
     /// 1/dh (the lookup multiplies: three divisions per lookup were a tenth of a geometry
     /// update).
     inv_dh: f64,
+    /// Intervals of spacing `dh` from `h0` up to `h_split`; above, spacing `dh_c`.
+    n_fine: usize,
+    h_split: f64,
+    dh_c: f64,
+    inv_dh_c: f64,
     /// The interpolation data by interval, grouped by what each lookup needs.
     intervals: Intervals,
 }
@@ -168,6 +173,10 @@ impl CoefficientTable {
                 h0: 0.0,
                 dh: 1.0,
                 inv_dh: 1.0,
+                n_fine: 0,
+                h_split: 0.0,
+                dh_c: 1.0,
+                inv_dh_c: 1.0,
                 intervals: Intervals::default(),
             };
         }
@@ -184,11 +193,27 @@ impl CoefficientTable {
         } else {
             1e-3 * c
         };
-        let n = ((3.0 * c - h0) / dh).ceil() as usize + 2;
+        // Above h_split the roughness terms have decayed (24σ above the floor: Patir–Cheng's
+        // exponential factors to < 1e-5, the power-law ones' fourth derivatives to ~1e-6)
+        // and what is left varies on the scale of h itself (h³, the Cross factor of U/h): a
+        // spacing 8× coarser, and at least c/250 (at h ≥ 0.15c a step of ≤ 3 % of h), keeps
+        // the interpolation within 3e-8 there (unit test; the fine part's target is 1e-7),
+        // with a table a fifth the size (a lookup then stays in the core's cache).
+        let n_fine = (((h_floor + 24.0 * sigma).max(0.15 * c) - h0) / dh).ceil() as usize;
+        let h_split = h0 + n_fine as f64 * dh;
+        let dh_c = (8.0 * dh).max(c / 250.0);
+        let n_coarse = ((3.0 * c - h_split) / dh_c).ceil() as usize + 2;
         let eps = 1e-3 * dh;
-        let nodes: Vec<[f64; 3 * NF]> = (0..n)
+        let node_h = |i: usize| {
+            if i <= n_fine {
+                h0 + i as f64 * dh
+            } else {
+                h_split + (i - n_fine) as f64 * dh_c
+            }
+        };
+        let nodes: Vec<[f64; 3 * NF]> = (0..=n_fine + n_coarse)
             .map(|i| {
-                let h = h0 + i as f64 * dh;
+                let h = node_h(i);
                 let v = exact.at(h);
                 let (p1, p2) = (exact.at(h + eps), exact.at(h + 2.0 * eps));
                 let (m1, m2) = (exact.at(h - eps), exact.at(h - 2.0 * eps));
@@ -220,6 +245,10 @@ impl CoefficientTable {
             h0,
             dh,
             inv_dh: 1.0 / dh,
+            n_fine,
+            h_split,
+            dh_c,
+            inv_dh_c: 1.0 / dh_c,
             intervals,
         }
     }
@@ -313,13 +342,30 @@ impl CoefficientTable {
     /// The interval of h and the Hermite basis there; `None` outside the table.
     #[inline(always)]
     fn locate(&self, h: f64) -> Option<(usize, Basis)> {
-        let x = (h - self.h0) * self.inv_dh;
-        // x ≥ 0 here, so truncation is the floor (and cheaper than the libm call).
-        if !(x >= 0.0 && x < self.intervals.ht.len() as f64) {
-            return None;
+        let (mut i, mut t, mut dh, mut inv_dh) = (0, 0.0, self.dh, self.inv_dh);
+        let mut fine = false;
+        if h < self.h_split {
+            let x = (h - self.h0) * inv_dh;
+            // (h < h_split: not NaN.) x ≥ 0 past this, so truncation is the floor (and
+            // cheaper than the libm call).
+            if x < 0.0 {
+                return None;
+            }
+            i = x as usize;
+            t = x - i as f64;
+            // (Round-off may put h just below h_split at x = n_fine: the coarse part's start.)
+            fine = i < self.n_fine;
         }
-        let i = x as usize;
-        let t = x - i as f64;
+        if !fine {
+            let x = (h - self.h_split) * self.inv_dh_c;
+            // Round-off below h_split (NaN stays NaN and falls out below).
+            let x = if x < 0.0 { 0.0 } else { x };
+            if x.is_nan() || x >= (self.intervals.ht.len() - self.n_fine) as f64 {
+                return None;
+            }
+            let j = x as usize;
+            (i, t, dh, inv_dh) = (self.n_fine + j, x - j as f64, self.dh_c, self.inv_dh_c);
+        }
         // Cubic Hermite basis and its derivative.
         let t2 = t * t;
         let t3 = t2 * t;
@@ -330,11 +376,11 @@ impl CoefficientTable {
                 h10: t3 - 2.0 * t2 + t,
                 h01: -2.0 * t3 + 3.0 * t2,
                 h11: t3 - t2,
-                d00: (6.0 * t2 - 6.0 * t) * self.inv_dh,
+                d00: (6.0 * t2 - 6.0 * t) * inv_dh,
                 d10: 3.0 * t2 - 4.0 * t + 1.0,
-                d01: (-6.0 * t2 + 6.0 * t) * self.inv_dh,
+                d01: (-6.0 * t2 + 6.0 * t) * inv_dh,
                 d11: 3.0 * t2 - 2.0 * t,
-                dh: self.dh,
+                dh,
             },
         ))
     }
@@ -438,6 +484,61 @@ mod tests {
                 "h {h}: dhc {} vs {fd}",
                 v.dhc
             );
+        }
+    }
+
+    #[test]
+    fn the_coarse_part_of_the_table_interpolates_within_1e_minus_7() {
+        // Above h_split the spacing is 8× coarser (at least c/250): the interpolant must stay
+        // within the fine part's target, 1e-7 relative, of the exact model there (measured:
+        // 4e-9 to 3e-8, the smoothest pair and the smooth shear-thinning film worst), for
+        // rough surfaces with γ below, at and above 1, a very smooth pair and a shear-thinning
+        // oil (the Cross factor varies on the scale of h).
+        let cross = Some(Cross {
+            r: 0.89,
+            k_s: 1e-6,
+            m: 0.9,
+        });
+        let cases = [
+            (0.2e-6, 0.5e-6, 1.0, cross),
+            (0.35e-6, 0.35e-6, 1.0 / 6.0, None),
+            (0.35e-6, 0.35e-6, 6.0, None),
+            (0.05e-6, 0.05e-6, 1.0, None),
+            (0.0, 0.0, 1.0, cross),
+        ];
+        for (rj, rs, gamma, cross) in cases {
+            let surf = SurfaceModel::new(&Roughness {
+                rq_journal_m: rj,
+                rq_shell_m: rs,
+                gamma,
+            })
+            .unwrap();
+            let visc = FilmViscosity {
+                eta0_pas: 0.007,
+                alpha_per_pa: 1.2e-8,
+                cross,
+                barus_limit_pa: crate::oil::DEFAULT_BARUS_LIMIT_PA,
+            };
+            let c = 55e-6;
+            let t = CoefficientTable::new(surf, c, 11.0, visc);
+            let mut worst: f64 = 0.0;
+            for i in 0..20_000 {
+                let h = t.h_split + (3.0 * c - t.h_split) * (i as f64 + 0.37) / 20_000.0;
+                let e = t.exact.at(h);
+                let v = t.eval(h);
+                for (a, b) in [
+                    (v.kx, e[0]),
+                    (v.kz, e[1]),
+                    (v.hc, e[2]),
+                    (v.shear, e[3]),
+                    (v.phi_fp, e[4]),
+                    (v.ht, e[5]),
+                ] {
+                    worst = worst.max((a - b).abs() / b.abs());
+                }
+            }
+            eprintln!("rq {rj:e}/{rs:e}, γ {gamma}: worst {worst:e}");
+            assert!(worst <= 1e-7, "rq {rj:e}/{rs:e}, γ {gamma}: {worst:e}");
         }
     }
 }
