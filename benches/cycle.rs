@@ -1,6 +1,6 @@
 //! One bearing through one engine cycle (720° CA) of the synthetic main-bearing diagram,
-//! starting from the periodic state of a previous run: the unit the crank train and the
-//! optimizer will call per bearing and condition.
+//! starting from the steady film under the load at 0°: the unit the crank train and the
+//! optimizer call per bearing and condition; and the whole run to periodicity.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use lubeopt::cycle::{run_cycles, CycleSettings, LoadDiagram};
@@ -29,12 +29,21 @@ fn cycle(c: &mut Criterion) {
         n_circ: 120,
     };
     // `_full_grid`: the same cycle with the mirror symmetry off (the solver before it).
-    for (name, grid, step, mirror) in [
-        ("12x120_step4deg", g12, 4.0, true),
-        ("12x120_step4deg_full_grid", g12, 4.0, false),
-        ("24x240_step4deg", Grid::default(), 4.0, true),
+    for (name, grid, step, mirror, max_cycles) in [
+        ("12x120_step4deg", g12, 4.0, true, 1),
+        ("12x120_step4deg_full_grid", g12, 4.0, false, 1),
+        ("24x240_step4deg", Grid::default(), 4.0, true, 1),
         // The issue-3 target case: ≤ 0.5 s per cycle at 1° on 24 × 240.
-        ("24x240_step1deg", Grid::default(), 1.0, true),
+        ("24x240_step1deg", Grid::default(), 1.0, true, 1),
+        // The issue's whole run to periodicity (a start-up cycle on 12 × 120, then the cycles
+        // on 24 × 240 until the journal repeats to 1e-3 of the clearance: two).
+        (
+            "24x240_step1deg_to_periodicity",
+            Grid::default(),
+            1.0,
+            true,
+            12,
+        ),
     ] {
         let film_settings = FilmSettings {
             mirror_symmetry: mirror,
@@ -42,7 +51,7 @@ fn cycle(c: &mut Criterion) {
         };
         let settings = CycleSettings {
             step_deg: step,
-            max_cycles: 1,
+            max_cycles,
             ..Default::default()
         };
         g.bench_function(name, |b| {
