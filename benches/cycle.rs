@@ -35,7 +35,7 @@ fn cycle(c: &mut Criterion) {
         ("24x240_step4deg", Grid::default(), 4.0, true, 1),
         // The issue-3 target case: ≤ 0.5 s per cycle at 1° on 24 × 240.
         ("24x240_step1deg", Grid::default(), 1.0, true, 1),
-        // The issue's whole run to periodicity (a start-up cycle on 12 × 120, then the cycles
+        // The issue's whole run to periodicity (a start-up cycle on 6 × 60, then the cycles
         // on 24 × 240 until the journal repeats to 1e-3 of the clearance: two).
         (
             "24x240_step1deg_to_periodicity",

@@ -49,8 +49,8 @@
 //!   inside the rigid clearance circle: an elastic shell recedes, and the journal now may
 //!   follow it, [`JournalSupport::admissible`].) A compliance matrix condensed from an FE
 //!   model of the housing works the same way (`[main_bearings] fe_compliance_*`).
-//! - The first cycle is a start-up (loads ramped from zero), by default run on the films'
-//!   half grids, whose shaft state and films then carry over to the films' own grids
+//! - The first cycle is a start-up (loads ramped from zero), by default run on coarser
+//!   grids, whose shaft state and films then carry over to the films' own grids
 //!   ([`CrankTrainSettings::coarse_start_cycles`]); periodicity is judged from the second
 //!   cycle on the own grids.
 //! - Cost: each Newton iteration solves all seven films; with exact film sensitivities a step
@@ -91,13 +91,14 @@ pub struct CrankTrainSettings {
     /// up smoothly over this many degrees of the first cycle (0: full loads from the start,
     /// with the journals at rest under their rigid-support loads).
     pub ramp_deg: f64,
-    /// Start-up cycles on the supports' half grids ([`JournalSupport::half_grid_copy`]), the
-    /// ramp included, before the cycles on their own grids, when `max_cycles` ≥ 2 and every
-    /// support has such a copy; the fine films then start from the start-up's shaft state and
-    /// films (journal states and fill fields carried over). Measured at 1900 rpm on 12 × 120
-    /// and 24 × 240: periodic after two fine cycles instead of three. They change only the
-    /// path to the periodic cycle; `cycles` counts the fine ones. A start-up that fails is
-    /// dropped and the run starts cold. 0: none.
+    /// Start-up cycles on the supports' coarsest halving ([`JournalSupport::half_grid_copy`],
+    /// repeated while every support has one: for films, down to 6 × 48 cells or more), the
+    /// ramp included, before the cycles on their own grids, when `max_cycles` ≥ 2; the fine
+    /// films then start from the start-up's shaft state and films (journal states and fill
+    /// fields carried over grid by grid). Measured at 1900 rpm on 12 × 120 and 24 × 240:
+    /// periodic after two fine cycles instead of three. They change only the path to the
+    /// periodic cycle; `cycles` counts the fine ones. A start-up that fails is dropped and the
+    /// run starts cold. 0: none.
     pub coarse_start_cycles: usize,
 }
 
@@ -147,7 +148,7 @@ pub struct CrankTrainResult {
     pub balance: Vec<BalanceRecord>,
     /// Cycles run on the supports' own grids.
     pub cycles: usize,
-    /// Start-up cycles run before them on the half grids
+    /// Start-up cycles run before them on coarser grids
     /// ([`CrankTrainSettings::coarse_start_cycles`]; 0 when there were none or they failed).
     pub startup_cycles: usize,
     /// Largest change of a journal's state at the cycle start between the last two cycles,
@@ -661,28 +662,53 @@ pub fn run_crank_train<S: JournalSupport>(
         return Err(invalid("max_cycles", 0.0, ">= 1"));
     }
     let mut startup = None;
+    // The supports on half, a quarter, … of their cells (finest first), as far as all of them
+    // halve.
+    let mut chain: Vec<Vec<S>> = Vec::new();
     if settings.coarse_start_cycles > 0 && settings.max_cycles >= 2 {
-        let copies: Option<Vec<S>> = supports.iter().map(|s| s.half_grid_copy()).collect();
-        if let Some(mut coarse) = copies {
-            let startup_settings = CrankTrainSettings {
-                max_cycles: settings.coarse_start_cycles,
-                coarse_start_cycles: 0,
-                ..settings
-            };
-            match march(
-                shaft,
-                &mut coarse,
-                pins,
-                omega,
-                startup_settings,
-                None,
-                |_| {},
-            ) {
-                Ok(m) => startup = Some((coarse, m.q, m.q_prev)),
-                Err(e) => {
-                    if crate::film::tracing() {
-                        eprintln!("start-up cycles on the half grids failed ({e}): cold start");
-                    }
+        loop {
+            let finer: &[S] = chain.last().map_or(&*supports, |v| v.as_slice());
+            let copies: Option<Vec<S>> = finer.iter().map(|s| s.half_grid_copy()).collect();
+            match copies {
+                Some(c) => chain.push(c),
+                None => break,
+            }
+        }
+    }
+    if let Some(mut coarse) = chain.pop() {
+        let startup_settings = CrankTrainSettings {
+            max_cycles: settings.coarse_start_cycles,
+            coarse_start_cycles: 0,
+            ..settings
+        };
+        match march(
+            shaft,
+            &mut coarse,
+            pins,
+            omega,
+            startup_settings,
+            None,
+            |_| {},
+        ) {
+            Ok(m) => {
+                // Up the chain to the half grids, whose films the fine ones start from.
+                let dt = settings.step_deg.to_radians() / omega;
+                let mut films = Some(coarse);
+                while let Some(mut finer) = chain.pop() {
+                    let Some(prev) = films.take() else { break };
+                    let carried = finer
+                        .iter_mut()
+                        .zip(&prev)
+                        .all(|(f, c)| f.start_from(c, dt).is_ok());
+                    films = carried.then_some(finer);
+                }
+                if let Some(f) = films {
+                    startup = Some((f, m.q, m.q_prev));
+                }
+            }
+            Err(e) => {
+                if crate::film::tracing() {
+                    eprintln!("start-up cycles on coarser grids failed ({e}): cold start");
                 }
             }
         }
@@ -701,8 +727,8 @@ pub fn run_crank_train<S: JournalSupport>(
     Ok(result)
 }
 
-/// Where start-up cycles left the train: their supports (on the half grids), the shaft's
-/// last two levels and the cycles they ran.
+/// Where start-up cycles left the train: their supports (carried to the half grids), the
+/// shaft's last two levels and the cycles they ran.
 struct Warm<'a, S> {
     supports: &'a [S],
     q: &'a DVector<f64>,

@@ -42,14 +42,17 @@ pub struct CycleSettings {
     pub force_tolerance: f64,
     /// Journal mass, kg (0: quasi-static force balance).
     pub journal_mass_kg: f64,
-    /// Start-up cycles on the half grid ([`FilmSolver::half_grid_copy`]) before the cycles on
-    /// the film's own grid, when `max_cycles` ≥ 2 and the grid can be halved: they bring the
-    /// orbit near its periodic state at a fifth of the cost, so that the second cycle on the
-    /// fine grid is periodic where a cold start needs three (measured on the representative
-    /// bearing: the orbit's distance from its periodic state falls ~250× per cycle, and a
-    /// cold start's first cycle ends 3e-3 of the clearance away against a tolerance of 1e-3).
-    /// They change only the path to the periodic cycle, not the cycle; `cycles` counts the
-    /// fine ones. A start-up that fails is dropped and the run starts cold. 0: none.
+    /// Start-up cycles on the coarsest halving of the grid that keeps 6 × 48 cells
+    /// ([`FilmSolver::half_grid_copy`], repeated: 12 × 120 and 24 × 240 start on 6 × 60)
+    /// before the cycles on the film's own grid, when `max_cycles` ≥ 2 and the grid can be
+    /// halved; the journal states and fill field carry over, interpolated grid by grid. They
+    /// bring the orbit near its periodic state at a small part of the cost, so that the
+    /// second cycle on the fine grid is periodic where a cold start needs three (measured on
+    /// the representative bearing: the orbit's distance from its periodic state falls ~250×
+    /// per cycle, and a cold start's first cycle ends 3e-3 of the clearance away against a
+    /// tolerance of 1e-3). They change only the path to the periodic cycle, not the cycle;
+    /// `cycles` counts the fine ones. A start-up that fails is dropped and the run starts
+    /// cold. 0: none.
     pub coarse_start_cycles: usize,
 }
 
@@ -245,26 +248,36 @@ pub fn run_cycles(
             allowed: "> 0 (the crank angle advances with the journal)",
         });
     }
-    let warm = if settings.coarse_start_cycles > 0 && settings.max_cycles >= 2 {
-        solver.half_grid_copy().and_then(|mut coarse| {
-            let startup = CycleSettings {
-                max_cycles: settings.coarse_start_cycles,
-                coarse_start_cycles: 0,
-                ..settings
-            };
-            match march(&mut coarse, diagram, startup, None, |_| {}) {
-                Ok(m) => Some((coarse, m.end)),
-                Err(e) => {
-                    if crate::film::tracing() {
-                        eprintln!("start-up cycles on the half grid failed ({e}): cold start");
-                    }
-                    None
-                }
-            }
-        })
+    let mut chain = if settings.coarse_start_cycles > 0 && settings.max_cycles >= 2 {
+        coarse_chain(solver)
     } else {
-        None
+        Vec::new()
     };
+    let warm = chain.pop().and_then(|mut coarse| {
+        let startup = CycleSettings {
+            max_cycles: settings.coarse_start_cycles,
+            coarse_start_cycles: 0,
+            ..settings
+        };
+        match march(&mut coarse, diagram, startup, None, |_| {}) {
+            Ok(m) => {
+                // Up the chain to the half grid, whose film the fine one starts from.
+                let dt = settings.step_deg.to_radians() / omega;
+                let mut film = coarse;
+                while let Some(mut finer) = chain.pop() {
+                    finer.begin_transient_from(&film, dt).ok()?;
+                    film = finer;
+                }
+                Some((film, m.end))
+            }
+            Err(e) => {
+                if crate::film::tracing() {
+                    eprintln!("start-up cycles on a coarser grid failed ({e}): cold start");
+                }
+                None
+            }
+        }
+    });
     let warm = warm.as_ref().map(|(film, (state, previous))| Warm {
         film,
         state: *state,
@@ -275,14 +288,25 @@ pub fn run_cycles(
     Ok(result)
 }
 
+/// Copies of `solver`'s film on half, a quarter, … of the cells each way, down to the coarsest
+/// that still has 6 × 48 ([`FilmSolver::half_grid_copy`]), finest first; empty when the grid
+/// does not halve.
+fn coarse_chain(solver: &FilmSolver) -> Vec<FilmSolver> {
+    let mut chain: Vec<FilmSolver> = Vec::new();
+    while let Some(c) = chain.last().unwrap_or(solver).half_grid_copy() {
+        chain.push(c);
+    }
+    chain
+}
+
 /// A finished march: the result and the journal's last two states (current, previous).
 struct March {
     result: CycleResult,
     end: (JournalState, JournalState),
 }
 
-/// Where start-up cycles left the bearing at 0°: their film (on the half grid) and the
-/// journal's last two states.
+/// Where start-up cycles left the bearing at 0°: their film (carried to the half grid) and
+/// the journal's last two states.
 #[derive(Clone, Copy)]
 struct Warm<'a> {
     film: &'a FilmSolver,

@@ -381,7 +381,7 @@ pub fn default_optimization_study() -> String {
 /// journal past the rigid clearance circle (session 14: answers agree to 5e-6, but which
 /// coarse-grid evaluations fail to converge changed); 4: the bordered time step takes up to
 /// 40 iterations instead of 25 (session 16: converged answers unchanged, fewer coarse-grid
-/// evaluations fail); 5: runs to periodicity start with a cycle on the half grid (session 17:
+/// evaluations fail); 5: runs to periodicity start with a cycle on a coarser grid (session 17:
 /// the same periodic cycles within their periodicity residuals, reached in fewer cycles).
 pub const MODEL_REVISION: u32 = 5;
 
