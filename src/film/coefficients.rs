@@ -257,12 +257,12 @@ impl CoefficientTable {
     /// uses a few of the fields, and the interpolation of the others is then dropped.
     #[inline(always)]
     pub fn eval(&self, h: f64) -> Coeffs {
-        if self.closed_form {
-            return self.closed(h);
-        }
-        let Some((i, bs)) = self.locate(h) else {
-            return self.direct(h);
-        };
+        self.lookup(h, |c| c, |i, bs| self.interpolate_all(i, bs))
+    }
+
+    /// Every coefficient from interval `i`'s table.
+    #[inline(always)]
+    fn interpolate_all(&self, i: usize, bs: Basis) -> Coeffs {
         let iv = &self.intervals;
         let (kx, dkx) = bs.apply(&iv.kx_hc[i].0[..4]);
         let (hc, dhc) = bs.apply(&iv.kx_hc[i].0[4..]);
@@ -288,54 +288,54 @@ impl CoefficientTable {
     /// `dht`, reading one cache line.
     #[inline(always)]
     pub fn expected_gap(&self, h: f64) -> (f64, f64) {
-        if self.closed_form {
-            let c = self.closed(h);
-            return (c.ht, c.dht);
-        }
-        match self.locate(h) {
-            Some((i, bs)) => bs.apply(&self.intervals.ht[i].0),
-            None => {
-                let c = self.direct(h);
-                (c.ht, c.dht)
-            }
-        }
+        self.lookup(
+            h,
+            |c| (c.ht, c.dht),
+            |i, bs| bs.apply(&self.intervals.ht[i].0),
+        )
     }
 
     /// Circumferential conductance and Couette gap with their derivatives at h (a θ-face):
     /// [`Self::eval`]'s `(kx, dkx, hc, dhc)`, reading one cache line.
     #[inline(always)]
     pub fn theta_face(&self, h: f64) -> (f64, f64, f64, f64) {
-        if self.closed_form {
-            let c = self.closed(h);
-            return (c.kx, c.dkx, c.hc, c.dhc);
-        }
-        match self.locate(h) {
-            Some((i, bs)) => {
+        self.lookup(
+            h,
+            |c| (c.kx, c.dkx, c.hc, c.dhc),
+            |i, bs| {
                 let r = &self.intervals.kx_hc[i].0;
                 let (kx, dkx) = bs.apply(&r[..4]);
                 let (hc, dhc) = bs.apply(&r[4..]);
                 (kx, dkx, hc, dhc)
-            }
-            None => {
-                let c = self.direct(h);
-                (c.kx, c.dkx, c.hc, c.dhc)
-            }
-        }
+            },
+        )
     }
 
     /// Axial conductance and its derivative at h (a z-face): [`Self::eval`]'s `kz`, `dkz`.
     #[inline(always)]
     pub fn axial_face(&self, h: f64) -> (f64, f64) {
+        self.lookup(
+            h,
+            |c| (c.kz, c.dkz),
+            |i, bs| bs.apply(&self.intervals.kz[i].0),
+        )
+    }
+
+    /// Part of the coefficients at h: `pick` of the closed forms (smooth Newtonian film) or of
+    /// the exact model outside the table, else `interpolate` on h's interval.
+    #[inline(always)]
+    fn lookup<R>(
+        &self,
+        h: f64,
+        pick: impl Fn(Coeffs) -> R,
+        interpolate: impl Fn(usize, Basis) -> R,
+    ) -> R {
         if self.closed_form {
-            let c = self.closed(h);
-            return (c.kz, c.dkz);
+            return pick(self.closed(h));
         }
         match self.locate(h) {
-            Some((i, bs)) => bs.apply(&self.intervals.kz[i].0),
-            None => {
-                let c = self.direct(h);
-                (c.kz, c.dkz)
-            }
+            Some((i, bs)) => interpolate(i, bs),
+            None => pick(self.direct(h)),
         }
     }
 

@@ -994,16 +994,25 @@ impl FilmSolver {
             self.leave_mirror();
         }
         self.prolongate(coarse);
-        for c in 0..self.u.len() {
-            if self.is_supply[c] {
-                self.u[c] = self.supply[c];
-            }
-        }
+        self.impose_supply();
         self.update_geometry(&st)?;
         let mut sol = FilmSolution::default();
         self.record_mass(&mut sol, &st);
         self.tangent_state = None;
         self.begin_transient(dt_s)
+    }
+
+    /// The feed cells' universal variable at their supply values (fixed unknowns).
+    pub(crate) fn impose_supply(&mut self) {
+        for (u, (&fed, &value)) in self
+            .u
+            .iter_mut()
+            .zip(self.is_supply.iter().zip(&self.supply))
+        {
+            if fed {
+                *u = value;
+            }
+        }
     }
 
     /// Sets the length of the next time step, s.
@@ -1130,11 +1139,7 @@ impl FilmSolver {
             }
         }
         self.move_nl_delta(&ds);
-        for c in 0..n {
-            if self.is_supply[c] {
-                self.u[c] = self.supply[c];
-            }
-        }
+        self.impose_supply();
     }
 
     /// Moves an FE gap field δ_nl with the journal by its tangent: δ_nl += (dδ_nl/ds)·ds.
@@ -1735,11 +1740,7 @@ impl FilmSolver {
         if self.has_warm_start {
             self.start_film(st);
         }
-        for c in 0..n {
-            if self.is_supply[c] {
-                self.u[c] = self.supply[c];
-            }
-        }
+        self.impose_supply();
         if self.compliance.is_some() {
             // The gap depends on the starting pressure.
             self.update_geometry(st)?;

@@ -133,11 +133,7 @@ impl FilmSolver {
         }
         self.update_geometry(&s)?;
         self.start_film(&s);
-        for cell in 0..n {
-            if self.is_supply[cell] {
-                self.u[cell] = self.supply[cell];
-            }
-        }
+        self.impose_supply();
         if self.compliance.is_some() {
             // The gap depends on the predicted pressure.
             self.update_geometry(&s)?;
