@@ -209,8 +209,9 @@ pub fn solve_force_balance_with_inertia(
 }
 
 /// Newton on the journal position (tilts fixed) for total film force = `load`, with
-/// backtracking from infeasible trials; the force residual is measured relative to
-/// `force_scale` (N). Works for steady and transient (time-step) solves alike.
+/// backtracking from infeasible trials and from trials deep in the asperities; the force
+/// residual is measured relative to `force_scale` (N). Works for steady and transient
+/// (time-step) solves alike.
 pub(crate) fn position_newton(
     solver: &mut FilmSolver,
     load: LoadTarget,
@@ -236,6 +237,7 @@ pub(crate) fn position_newton(
     let mut last_err = f64::INFINITY;
     let mut history: Vec<f64> = Vec::new();
     let mut damping = 1.0_f64;
+    let mut from: Option<Backtrack> = None;
     let mut it = 0;
     while it <= settings.max_iterations {
         let sol = match solver.solve(&state) {
@@ -263,11 +265,37 @@ pub(crate) fn position_newton(
         let fi = inertia.map_or([0.0, 0.0], |m| m.force([state.ex_m, state.ey_m]));
         let r = [sol.force_n[0] + fi[0] - w[0], sol.force_n[1] + fi[1] - w[1]];
         let err = r[0].hypot(r[1]) / force_scale;
+        if crate::film::tracing() {
+            eprintln!(
+                "position it {it} force {err:.2e} e/c {:.5} h_min {:.3e} damping {damping}",
+                state.ex_m.hypot(state.ey_m) / c,
+                sol.h_min_m
+            );
+        }
         if err <= settings.tolerance {
             return Ok(converged(state, w, c, sol, it, factorizations, err));
         }
         if it == settings.max_iterations {
             break;
+        }
+        // Backtracking out of the asperities: a trial that closes a rough film further into
+        // contact (below 3σ) and more than doubles the force error is replaced by half the
+        // step, down to 1/32 of it. Why: the asperity pressure rises steeply as h falls, and
+        // the film's sensitivities (of its current cavitation and contact sets, from the last
+        // LU) do not see it coming: from a nearly balanced 8 × 64 film at h_min ≈ 1.1 µm
+        // (σ = 0.75 µm) full steps landed 1–2 µm deeper at 10³ times the load, and the
+        // iteration cycled between the two for 60 iterations. Only there: elsewhere the
+        // undamped iteration's excursions are how it leaves a local minimum of the error that
+        // is not a balance (a smooth film's step at 228° of the mobility test does).
+        if let Some(b) = &mut from {
+            let deeper = sol.h_min_m < b.h_min_m && sol.h_min_m < 3.0 * sigma;
+            if deeper && err > 2.0 * b.error && b.lambda > 1.0 / 32.0 {
+                b.lambda *= 0.5;
+                state.ex_m = b.state.ex_m + b.lambda * b.step[0];
+                state.ey_m = b.state.ey_m + b.lambda * b.step[1];
+                it += 1;
+                continue;
+            }
         }
         damping = next_damping(&history, err, damping);
         history.push(err);
@@ -300,6 +328,7 @@ pub(crate) fn position_newton(
         let (nx, ny) = (state.ex_m + dx, state.ey_m + dy);
         let e_new = nx.hypot(ny);
         let e_old = state.ex_m.hypot(state.ey_m);
+        let old = state;
         if e_new >= e_max {
             let target = e_old + 0.5 * (e_max - e_old);
             let s = target / e_new;
@@ -309,6 +338,13 @@ pub(crate) fn position_newton(
             state.ex_m = nx;
             state.ey_m = ny;
         }
+        from = Some(Backtrack {
+            state: old,
+            error: err,
+            h_min_m: sol.h_min_m,
+            step: [state.ex_m - old.ex_m, state.ey_m - old.ey_m],
+            lambda: 1.0,
+        });
         it += 1;
     }
     Err(FilmError::NotConverged {
@@ -490,6 +526,19 @@ fn converged(
 
 /// Iterates can cycle between cavitation/contact sets (a non-smooth force): halve the step
 /// when two iterations made no progress, grow it back otherwise.
+/// The iterate a position Newton step was taken from, for backtracking.
+struct Backtrack {
+    state: JournalState,
+    /// Its relative force error.
+    error: f64,
+    /// Its minimum film, m.
+    h_min_m: f64,
+    /// The step as applied (after damping and the limits), m.
+    step: [f64; 2],
+    /// The fraction of `step` being tried.
+    lambda: f64,
+}
+
 fn next_damping(history: &[f64], err: f64, damping: f64) -> f64 {
     if history.len() >= 2 && err > 0.9 * history[history.len() - 2] {
         (0.5 * damping).max(1.0 / 16.0)

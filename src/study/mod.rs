@@ -382,8 +382,10 @@ pub fn default_optimization_study() -> String {
 /// coarse-grid evaluations fail to converge changed); 4: the bordered time step takes up to
 /// 40 iterations instead of 25 (session 16: converged answers unchanged, fewer coarse-grid
 /// evaluations fail); 5: runs to periodicity start with a cycle on a coarser grid (session 17:
-/// the same periodic cycles within their periodicity residuals, reached in fewer cycles).
-pub const MODEL_REVISION: u32 = 5;
+/// the same periodic cycles within their periodicity residuals, reached in fewer cycles);
+/// 6: the position Newton backtracks from trials that raise the force error (session 18:
+/// converged answers unchanged, a coarse-grid thin-film evaluation that cycled now runs).
+pub const MODEL_REVISION: u32 = 6;
 
 /// What decides one evaluation besides the design and the grid and step: hashed by
 /// [`Study::model_key`].
