@@ -349,20 +349,8 @@ fn start_up_cycles_on_half_grids_reach_the_cold_start_periodic_cycle_sooner() {
         std::path::Path::new("default-engine.toml"),
     )
     .unwrap();
-    let cond = study.condition("1900rpm").unwrap().clone();
-    let t = cond.oil_temperature_c + cond.temperature_rise_c;
     for j in 0..7 {
-        let c = study
-            .bearing_problem_at(
-                j + 1,
-                &cond,
-                &study.cases[0],
-                &lubeopt::study::DesignOverrides::default(),
-                grid,
-                t,
-            )
-            .geometry
-            .clearance_m;
+        let c = clearance_at_1900rpm(&study, grid, j + 1);
         let (a, b) = (
             cold.bearings[j].summary.min_h_min_m,
             warm.bearings[j].summary.min_h_min_m,
@@ -376,4 +364,78 @@ fn start_up_cycles_on_half_grids_reach_the_cold_start_periodic_cycle_sooner() {
         );
         assert!((a - b).abs() <= 2.0 * r * c, "MB{}: {a} vs {b}", j + 1);
     }
+}
+
+#[test]
+fn bordered_steps_reach_the_periodic_cycle_of_nested_steps() {
+    // The train on 12 × 96 films at 8°, its steps by bordered iterations (one film linear solve
+    // per train iteration) and by nested ones (every film solved to its tolerance at every
+    // trial state). Each step converges to its force tolerance, here 1e-6 of the largest pin
+    // force, where the journal positions agree to ~1e-6 of the load over the film stiffness
+    // (< 1e-4 µm); what is left is each run's distance from the periodic orbit, within about
+    // its last periodicity residual r (in clearances), so per bearing |Δ min h_min| ≤
+    // (r_a + r_b)·c, asserted with a factor 2 and a 1e-4 µm floor for the step tolerance
+    // (measured: 2e-6 µm).
+    let grid = lubeopt::film::Grid {
+        n_axial: 12,
+        n_circ: 96,
+    };
+    let run = |bordered_steps: bool| {
+        let settings = CrankTrainSettings {
+            step_deg: 8.0,
+            max_cycles: 6,
+            force_tolerance: 1e-6,
+            periodicity_tolerance: 1e-4,
+            bordered_steps,
+            ..Default::default()
+        };
+        film_train_on(grid, settings)
+    };
+    let ((study, bordered, _), (_, nested, _)) = (run(true), run(false));
+    assert!(bordered.periodic && nested.periodic);
+    // Most steps converge by the bordered iterations (measured: 4 of 90 fall back).
+    assert!(
+        bordered.bordered_fallbacks * 10 <= 90,
+        "{} of 90 steps fell back to nested steps",
+        bordered.bordered_fallbacks
+    );
+    assert_eq!(nested.bordered_fallbacks, 0);
+    let r = bordered.periodicity_residual + nested.periodicity_residual;
+    for j in 0..7 {
+        let c = clearance_at_1900rpm(&study, grid, j + 1);
+        let (a, b) = (
+            bordered.bearings[j].summary.min_h_min_m,
+            nested.bearings[j].summary.min_h_min_m,
+        );
+        let bound = (2.0 * r * c).max(1e-10);
+        eprintln!(
+            "MB{}: min h_min bordered {:.5} µm, nested {:.5} µm (bound {:.5} µm)",
+            j + 1,
+            a * 1e6,
+            b * 1e6,
+            bound * 1e6
+        );
+        assert!((a - b).abs() <= bound, "MB{}: {a} vs {b}", j + 1);
+    }
+}
+
+/// Radial clearance (m) of main bearing `bearing` in the default engine's 1900 rpm film.
+fn clearance_at_1900rpm(
+    study: &lubeopt::study::Study,
+    grid: lubeopt::film::Grid,
+    bearing: usize,
+) -> f64 {
+    let cond = study.condition("1900rpm").unwrap().clone();
+    let t = cond.oil_temperature_c + cond.temperature_rise_c;
+    study
+        .bearing_problem_at(
+            bearing,
+            &cond,
+            &study.cases[0],
+            &lubeopt::study::DesignOverrides::default(),
+            grid,
+            t,
+        )
+        .geometry
+        .clearance_m
 }

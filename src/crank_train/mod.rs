@@ -63,10 +63,20 @@ pub use support::{JournalSupport, LinearSupport};
 
 use crate::crankshaft::{NodeDofs, ReducedCrankshaft};
 use crate::cycle::{record, summarize, CycleResult, StepRecord};
-use crate::film::{FilmError, FilmSolution, JournalState};
+use crate::film::{FilmError, FilmLinearization, FilmSolution, JournalState};
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 use std::time::Instant;
+
+/// Iterations of a bordered step ([`Train::bordered_step`]) before it is left to the nested
+/// Newton step.
+const BORDERED_MAX_ITERATIONS: usize = 15;
+
+/// Film residual tolerance of a bordered step (relative, or the film's own if looser), as
+/// the single bearing's bordered step ([`crate::film::StepSettings::film_tolerance`]): a
+/// film residual of 1e-8 moves its force by about 1e-8 of the load, far inside the step's
+/// force tolerance.
+const BORDERED_FILM_TOLERANCE: f64 = 1e-8;
 
 /// Settings of the crank-train run, with defaults.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -100,6 +110,11 @@ pub struct CrankTrainSettings {
     /// periodic cycle; `cycles` counts the fine ones. A start-up that fails is dropped and the
     /// run starts cold. 0: none.
     pub coarse_start_cycles: usize,
+    /// Steps by bordered iterations first ([`JournalSupport::bordered_begin`]: one film
+    /// linear solve per train Newton iteration), the nested Newton step (films solved to
+    /// their tolerance at every trial) where they do not converge or a support cannot take
+    /// them. Off: nested steps only.
+    pub bordered_steps: bool,
 }
 
 impl Default for CrankTrainSettings {
@@ -113,6 +128,7 @@ impl Default for CrankTrainSettings {
             shaft_inertia: true,
             ramp_deg: 180.0,
             coarse_start_cycles: 1,
+            bordered_steps: true,
         }
     }
 }
@@ -162,6 +178,9 @@ pub struct CrankTrainResult {
     pub support_solves: usize,
     /// Steps of the last cycle retaken in sub-steps.
     pub substepped_steps: usize,
+    /// Steps of the last cycle whose bordered iterations did not converge (or were refused),
+    /// taken by the nested Newton step ([`CrankTrainSettings::bordered_steps`]).
+    pub bordered_fallbacks: usize,
     /// Wall time in support solves over the whole run, s.
     pub support_wall_s: f64,
     /// Wall time of the whole run, s.
@@ -445,12 +464,24 @@ impl Train<'_> {
         qb: &DVector<f64>,
         sols: &[FilmSolution],
     ) -> (DVector<f64>, f64, f64) {
+        let loads: Vec<[f64; 4]> = sols
+            .iter()
+            .map(|s| [s.force_n[0], s.force_n[1], s.moment_nm[0], s.moment_nm[1]])
+            .collect();
+        self.residual_of_loads(sys, h, qb, &loads)
+    }
+
+    /// [`Self::residual`] with the supports' loads [F_x, F_y, M_x, M_y] given.
+    fn residual_of_loads(
+        &self,
+        sys: &StepSystem,
+        h: &DVector<f64>,
+        qb: &DVector<f64>,
+        loads: &[[f64; 4]],
+    ) -> (DVector<f64>, f64, f64) {
         let mut r = &sys.s * qb - h;
-        for (m, s) in self.maps.iter().zip(sols) {
-            m.add_force(
-                &mut r,
-                [s.force_n[0], s.force_n[1], s.moment_nm[0], s.moment_nm[1]],
-            );
+        for (m, f) in self.maps.iter().zip(loads) {
+            m.add_force(&mut r, *f);
         }
         let (mut worst, mut sum): (f64, f64) = (0.0, 0.0);
         for (m, &(_, width)) in self.maps.iter().zip(&self.scales) {
@@ -466,6 +497,177 @@ impl Train<'_> {
             }
         }
         (r, worst, sum.sqrt())
+    }
+
+    /// The step of [`Self::step`] by bordered iterations: every support linearized once per
+    /// iteration (one film linear solve) at its current iterate, the train's Newton system
+    /// on their condensed stiffnesses, and each support moved with its journal. `None` when a
+    /// support cannot take them or the iteration does not converge in
+    /// [`BORDERED_MAX_ITERATIONS`]: the supports are then back at their last accepted step,
+    /// for [`Self::step`].
+    ///
+    /// Why: [`Self::step`] solves every film to its tolerance at every trial state, 8–9 film
+    /// Newton iterations per step over ~4 train iterations (session 16), most of them on
+    /// states that are then moved.
+    #[allow(clippy::too_many_arguments)]
+    fn bordered_step<S: JournalSupport>(
+        &self,
+        supports: &mut [S],
+        sys: &StepSystem,
+        crank_deg: f64,
+        qn: &DVector<f64>,
+        qnm1: &DVector<f64>,
+        guess: &DVector<f64>,
+        wall: &mut f64,
+    ) -> Option<Step> {
+        let nb = self.shaft.n_boundary;
+        let f = self.shaft.load_vector(&self.pin_forces(crank_deg)).ok()?;
+        let g = sys.rhs(self.shaft, &f, qn, qnm1);
+        let h = sys.boundary_rhs(&g);
+        let mut qb = guess.rows(0, nb).into_owned();
+        self.clamp(supports, &mut qb);
+        let mut states = self.states(&qb);
+        let t = Instant::now();
+        let began: Vec<bool> = supports
+            .par_iter_mut()
+            .zip(states.par_iter())
+            .map(|(s, st)| s.bordered_begin(st))
+            .collect();
+        *wall += t.elapsed().as_secs_f64();
+        let abandon = |supports: &mut [S]| supports.iter_mut().for_each(|s| s.bordered_abandon());
+        if !began.iter().all(|b| *b) {
+            abandon(supports);
+            return None;
+        }
+        let mut merits: Vec<f64> = Vec::with_capacity(BORDERED_MAX_ITERATIONS + 1);
+        let mut damping = 1.0_f64;
+        for it in 0..=BORDERED_MAX_ITERATIONS {
+            let t = Instant::now();
+            let lins: Result<Vec<FilmLinearization>, FilmError> = supports
+                .par_iter_mut()
+                .map(|s| s.bordered_linearize(BORDERED_FILM_TOLERANCE))
+                .collect();
+            *wall += t.elapsed().as_secs_f64();
+            let Ok(lins) = lins else {
+                abandon(supports);
+                return None;
+            };
+            let loads: Vec<[f64; 4]> = lins.iter().map(|l| l.load).collect();
+            let (r, norm, _) = self.residual_of_loads(sys, &h, &qb, &loads);
+            let films = lins
+                .iter()
+                .map(|l| l.film_residual / l.film_tolerance.max(BORDERED_FILM_TOLERANCE))
+                .fold(0.0, f64::max);
+            if crate::film::tracing() {
+                eprintln!(
+                    "crank train {crank_deg:.1}°: bordered {it}, force {norm:.3e}, film {films:.3e} of the tolerances"
+                );
+            }
+            if it > 0 && norm <= 1.0 && films <= 1.0 {
+                let t = Instant::now();
+                let sols: Result<Vec<FilmSolution>, FilmError> = supports
+                    .par_iter_mut()
+                    .zip(states.par_iter())
+                    .zip(lins.par_iter())
+                    .map(|((s, st), l)| s.bordered_finish(st, l, it))
+                    .collect();
+                *wall += t.elapsed().as_secs_f64();
+                let Ok(sols) = sols else {
+                    abandon(supports);
+                    return None;
+                };
+                let q = sys.full(&g, &qb);
+                return Some(Step {
+                    qb,
+                    q,
+                    sols,
+                    newton: it,
+                    solves: it * supports.len(),
+                    accepted: false,
+                });
+            }
+            if it == BORDERED_MAX_ITERATIONS || !(norm.is_finite() && films.is_finite()) {
+                break;
+            }
+            // As the single bearing's bordered step: halve the update when two iterations
+            // made no progress (the films are only piecewise smooth), else back towards
+            // full steps.
+            let merit = norm;
+            damping = if it >= 2 && merit > 0.9 * merits[it - 2] && merit > 1.0 {
+                (0.5 * damping).max(1.0 / 16.0)
+            } else {
+                (2.0 * damping).min(1.0)
+            };
+            merits.push(merit);
+            if norm <= 1.0 {
+                // The forces balance: the films converge where they are (their own Newton
+                // iterations, the gaps left as they are) before the balance is checked again.
+                let t = Instant::now();
+                let moved: Result<Vec<()>, FilmError> = supports
+                    .par_iter_mut()
+                    .zip(states.par_iter())
+                    .map(|(s, st)| s.bordered_advance(1.0, [0.0; 4], st))
+                    .collect();
+                *wall += t.elapsed().as_secs_f64();
+                if moved.is_err() {
+                    break;
+                }
+                continue;
+            }
+            let t = Instant::now();
+            let stiffness: Result<Vec<[[f64; 4]; 4]>, FilmError> = supports
+                .par_iter_mut()
+                .map(|s| s.bordered_stiffness())
+                .collect();
+            *wall += t.elapsed().as_secs_f64();
+            let Ok(stiffness) = stiffness else {
+                break;
+            };
+            let mut jac = sys.s.clone();
+            let mut rhs = -&r;
+            for ((m, l), k) in self.maps.iter().zip(&lins).zip(&stiffness) {
+                m.add_jacobian(&mut jac, k);
+                m.add_force(&mut rhs, l.load_change.map(|x| -x));
+            }
+            let Some(dq) = jac.lu().solve(&rhs) else {
+                break;
+            };
+            // The trust region of `step`: no journal edge moves more than a quarter of its
+            // clearance per iteration.
+            let mut lambda = damping;
+            for (m, &(c, w)) in self.maps.iter().zip(&self.scales) {
+                let d = m.state(&dq);
+                let edge = damping * (d.ex_m.hypot(d.ey_m) + 0.5 * w * d.tilt_x.hypot(d.tilt_y));
+                if edge > 0.25 * c {
+                    lambda = lambda.min(damping * 0.25 * c / edge);
+                }
+            }
+            let mut trial = &qb + &dq * lambda;
+            self.clamp(supports, &mut trial);
+            let next = self.states(&trial);
+            let t = Instant::now();
+            let moved: Result<Vec<()>, FilmError> = supports
+                .par_iter_mut()
+                .zip(states.par_iter().zip(next.par_iter()))
+                .map(|(s, (a, b))| {
+                    let ds = [
+                        b.ex_m - a.ex_m,
+                        b.ey_m - a.ey_m,
+                        b.tilt_x - a.tilt_x,
+                        b.tilt_y - a.tilt_y,
+                    ];
+                    s.bordered_advance(damping, ds, b)
+                })
+                .collect();
+            *wall += t.elapsed().as_secs_f64();
+            if moved.is_err() {
+                break;
+            }
+            qb = trial;
+            states = next;
+        }
+        abandon(supports);
+        None
     }
 
     /// One implicit step of length Δt (system `sys`) ending at crank angle `crank_deg`, from
@@ -828,14 +1030,25 @@ fn march<S: JournalSupport>(
         let mut steps: Vec<Vec<StepRecord>> = vec![Vec::with_capacity(n_steps); supports.len()];
         let mut balance = Vec::with_capacity(n_steps);
         let (mut newton, mut solves, mut substepped) = (0, 0, 0);
+        let mut fallbacks = 0;
         for i in 1..=n_steps {
             let crank = i as f64 * settings.step_deg;
             // Degrees from the start of the run (the ramp's clock).
             let run_deg = (cycle - 1 + offset) as f64 * 720.0 + crank;
             let guess = predictor(&q, &q_prev);
-            let mut step = match train
-                .step(supports, &system, run_deg, &q, &q_prev, guess, &mut wall)
-            {
+            let bordered = if settings.bordered_steps {
+                train.bordered_step(supports, &system, run_deg, &q, &q_prev, &guess, &mut wall)
+            } else {
+                None
+            };
+            if settings.bordered_steps && bordered.is_none() {
+                fallbacks += 1;
+            }
+            let stepped = match bordered {
+                Some(s) => Ok(s),
+                None => train.step(supports, &system, run_deg, &q, &q_prev, guess, &mut wall),
+            };
+            let mut step = match stepped {
                 Ok(s) => s,
                 Err(first) => {
                     substepped += 1;
@@ -970,6 +1183,7 @@ fn march<S: JournalSupport>(
         result.newton_iterations = newton;
         result.support_solves = solves;
         result.substepped_steps = substepped;
+        result.bordered_fallbacks = fallbacks;
         progress(cycle as f64 / settings.max_cycles as f64);
         if cycle >= 2 && residual <= settings.periodicity_tolerance {
             result.periodic = true;

@@ -2,8 +2,8 @@
 //! [`FilmSolver`], and [`LinearSupport`] (linear springs) for limit checks.
 
 use crate::film::{
-    solve_equilibrium, EquilibriumSettings, FilmError, FilmSolution, FilmSolver, JournalState,
-    LoadTarget, Sensitivities, SensitivityMode, TransientCheckpoint,
+    solve_equilibrium, EquilibriumSettings, FilmError, FilmLinearization, FilmSolution, FilmSolver,
+    JournalState, LoadTarget, Sensitivities, SensitivityMode, TransientCheckpoint,
 };
 
 /// A main-journal support as the crank train sees it: given the journal's state (mid-plane
@@ -81,6 +81,60 @@ pub trait JournalSupport: Send {
 
     /// Ends the time steps.
     fn finish(&mut self) {}
+
+    /// Bordered steps (optional; [`FilmLinearization`]): starts the current step's iterations
+    /// at `state`. Returns whether the support takes them (the default does not: the train
+    /// then calls [`Self::respond`] at every trial). Then, per iteration,
+    /// [`Self::bordered_linearize`] and [`Self::bordered_advance`]; at the end
+    /// [`Self::bordered_finish`] (followed by [`Self::accept`]) or [`Self::bordered_abandon`].
+    fn bordered_begin(&mut self, _state: &JournalState) -> bool {
+        false
+    }
+
+    /// The support's linearization at the current iterate, its own unknowns' update solved
+    /// for a residual tolerance `tolerance` (relative).
+    fn bordered_linearize(&mut self, _tolerance: f64) -> Result<FilmLinearization, FilmError> {
+        Err(no_bordered_steps())
+    }
+
+    /// After [`Self::bordered_linearize`]: d(load)/d[e_x, e_y, γ_x, γ_y] of the support with
+    /// its own unknowns following the state on their linearization (needed before a
+    /// [`Self::bordered_advance`] that moves the state).
+    fn bordered_stiffness(&mut self) -> Result<[[f64; 4]; 4], FilmError> {
+        Err(no_bordered_steps())
+    }
+
+    /// Moves the support's own unknowns by `lambda` of their update plus their response to
+    /// the state change `ds` ([Δe_x, Δe_y, Δγ_x, Δγ_y]), to the journal state `state`.
+    fn bordered_advance(
+        &mut self,
+        _lambda: f64,
+        _ds: [f64; 4],
+        _state: &JournalState,
+    ) -> Result<(), FilmError> {
+        Err(no_bordered_steps())
+    }
+
+    /// The solution at the converged iterate (`state`, last linearized as `lin`).
+    fn bordered_finish(
+        &mut self,
+        _state: &JournalState,
+        _lin: &FilmLinearization,
+        _iterations: usize,
+    ) -> Result<FilmSolution, FilmError> {
+        Err(no_bordered_steps())
+    }
+
+    /// Abandons the bordered iterations: back to the last accepted step.
+    fn bordered_abandon(&mut self) {}
+}
+
+fn no_bordered_steps() -> FilmError {
+    FilmError::InvalidInput {
+        field: "support",
+        value: 0.0,
+        allowed: "a support that takes bordered steps".into(),
+    }
 }
 
 impl JournalSupport for FilmSolver {
@@ -169,6 +223,40 @@ impl JournalSupport for FilmSolver {
     fn clearance_and_width_m(&self) -> (f64, f64) {
         let g = &self.problem().geometry;
         (g.clearance_m, g.length_m)
+    }
+
+    fn bordered_begin(&mut self, state: &JournalState) -> bool {
+        self.coupled_step_begin(state).is_ok()
+    }
+
+    fn bordered_linearize(&mut self, tolerance: f64) -> Result<FilmLinearization, FilmError> {
+        self.coupled_step_linearize(tolerance)
+    }
+
+    fn bordered_stiffness(&mut self) -> Result<[[f64; 4]; 4], FilmError> {
+        self.coupled_step_responses()
+    }
+
+    fn bordered_advance(
+        &mut self,
+        lambda: f64,
+        ds: [f64; 4],
+        state: &JournalState,
+    ) -> Result<(), FilmError> {
+        self.coupled_step_advance(lambda, ds, state)
+    }
+
+    fn bordered_finish(
+        &mut self,
+        state: &JournalState,
+        lin: &FilmLinearization,
+        iterations: usize,
+    ) -> Result<FilmSolution, FilmError> {
+        self.coupled_step_finish(state, lin, iterations)
+    }
+
+    fn bordered_abandon(&mut self) {
+        self.coupled_step_abandon();
     }
 
     fn finish(&mut self) {

@@ -123,8 +123,8 @@ pub use geometry::{BearingGeometry, FilmProblem, Grid, JournalState, Supply, Sup
 pub use pattern::FilmPattern;
 pub use solution::{FilmSolution, Sensitivities};
 pub use solver::{
-    tracing, FilmSettings, FilmSolver, SensitivityMode, StepOutcome, StepSettings,
-    TransientCheckpoint,
+    tracing, FilmLinearization, FilmSettings, FilmSolver, SensitivityMode, StepOutcome,
+    StepSettings, TransientCheckpoint,
 };
 
 pub use crate::oil::FilmViscosity;

@@ -15,7 +15,7 @@ use std::f64::consts::PI;
 use std::sync::Arc;
 
 mod step;
-pub use step::{StepOutcome, StepSettings};
+pub use step::{FilmLinearization, StepOutcome, StepSettings};
 
 /// Settings of the film solver, with defaults.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -387,6 +387,14 @@ pub struct FilmSolver {
     tangent: Vec<f64>,
     tangent_cols: usize,
     tangent_state: Option<JournalState>,
+    /// A coupled step ([`FilmSolver::coupled_step_begin`]): the last linearization's film
+    /// update a and responses B (column-major, 1 + 4 columns), and the predictor's tangent
+    /// state and fresh-step flag at its start (restored when it is abandoned).
+    coupled_du: Vec<f64>,
+    coupled_start: Option<(Option<JournalState>, bool)>,
+    /// B of `coupled_du` was computed in this coupled step, and the stiffness it gave.
+    coupled_responses: bool,
+    coupled_stiffness: Option<[[f64; 4]; 4]>,
     /// A coarser film (half the cells each way) that provides cold starts.
     coarse: Option<Box<FilmSolver>>,
     factorizations: usize,
@@ -827,6 +835,10 @@ impl FilmSolver {
             tangent: vec![0.0; 4 * n],
             tangent_cols: 0,
             tangent_state: None,
+            coupled_du: Vec::new(),
+            coupled_start: None,
+            coupled_responses: false,
+            coupled_stiffness: None,
             coarse: None,
             factorizations: 0,
             krylov_iterations: 0,

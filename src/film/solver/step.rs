@@ -44,6 +44,22 @@ impl Default for StepSettings {
     }
 }
 
+/// One film's part of a bordered Newton iteration of a coupled system (the crank train's
+/// step over all journals): what the journal puts on the film at the current iterate, and how
+/// that changes with the film's update and with the journal state.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FilmLinearization {
+    /// Film residual relative to its scale (as [`super::FilmSettings::tolerance`]).
+    pub film_residual: f64,
+    /// The film's tolerance on it.
+    pub film_tolerance: f64,
+    /// Film plus asperity force and moment [F_x, F_y, M_x, M_y], N and N·m (as
+    /// [`FilmSolution::force_n`] and [`FilmSolution::moment_nm`]).
+    pub load: [f64; 4],
+    /// Their change F_u·a along the film update a = −J⁻¹R at a fixed journal state.
+    pub load_change: [f64; 4],
+}
+
 /// Result of one bordered time step.
 #[derive(Clone, Debug)]
 pub struct StepOutcome {
@@ -149,7 +165,8 @@ impl FilmSolver {
         loop {
             let (rmax, scale) = self.residual();
             let rel = rmax / scale;
-            let f = self.total_force(&s);
+            let load = self.total_load();
+            let f = [load[0], load[1]];
             let fi = inertia.map_or([0.0, 0.0], |m| m.force([s.ex_m, s.ey_m]));
             let g = [f[0] + fi[0] - w[0], f[1] + fi[1] - w[1]];
             let gerr = g[0].hypot(g[1]) / force_scale;
@@ -192,7 +209,8 @@ impl FilmSolver {
             self.linear_solve(2, SolveAccuracy::Stale)?;
             du[n..].copy_from_slice(&self.rhs[..2 * n]);
             // Condensed force balance.
-            let (f_a, k) = self.force_linearization(&s, &du);
+            let (f_a, k4) = self.load_linearization(&du, 2);
+            let k = [[k4[0][0], k4[0][1]], [k4[1][0], k4[1][1]]];
             k_film = k;
             let rhs = [w[0] - fi[0] - f[0] - f_a[0], w[1] - fi[1] - f[1] - f_a[1]];
             let (a11, a12, a21, a22) = (k[0][0] + k_m, k[0][1], k[1][0], k[1][1] + k_m);
@@ -244,12 +262,14 @@ impl FilmSolver {
         }
     }
 
-    /// Film plus asperity force on the journal at the current u and geometry, N.
-    fn total_force(&self, _s: &JournalState) -> [f64; 2] {
+    /// Film plus asperity force and moment [F_x, F_y, M_x, M_y] on the journal at the current
+    /// u and geometry (N, N·m; the moment ∬ z·dF about the mid-plane, as
+    /// [`FilmSolution::moment_nm`]).
+    fn total_load(&self) -> [f64; 4] {
         let (nz, nc) = (self.nz, self.problem.grid.n_circ);
         let da = self.cell_area_m2();
         let sigma = self.surface.sigma_m();
-        let mut f = [0.0; 2];
+        let mut f = [0.0; 4];
         for j in 0..nc {
             let (cc, sc) = (self.cos_c[j], self.sin_c[j]);
             for k in 0..nz {
@@ -258,22 +278,26 @@ impl FilmSolver {
                 if sigma > 0.0 {
                     p += self.pa_cell[cell];
                 }
+                let z = self.z_c[k];
                 f[0] += p * cc * da;
                 f[1] += p * sc * da;
+                f[2] += z * p * cc * da;
+                f[3] += z * p * sc * da;
             }
         }
         f
     }
 
-    /// The force change F_u·a of the film update `a` (column 0 of `du`) and the condensed
-    /// stiffness K_s + F_u·B (columns 1, 2), from the current branch of every cell.
-    fn force_linearization(&self, _s: &JournalState, du: &[f64]) -> ([f64; 2], [[f64; 2]; 2]) {
+    /// The load change F_u·a of the film update `a` (column 0 of `du`) and the condensed
+    /// stiffness K_s + F_u·B of the first `ncols` state columns (1..=ncols of `du`: e_x, e_y,
+    /// γ_x, γ_y), from the current branch of every cell; rows as [`Self::total_load`].
+    fn load_linearization(&self, du: &[f64], ncols: usize) -> ([f64; 4], [[f64; 4]; 4]) {
         let (nz, nc) = (self.nz, self.problem.grid.n_circ);
         let n = nz * nc;
         let da = self.cell_area_m2();
         let sigma = self.surface.sigma_m();
-        let mut fa = [0.0; 2];
-        let mut k = [[0.0; 2]; 2];
+        let mut fa = [0.0; 4];
+        let mut k = [[0.0; 4]; 4];
         for j in 0..nc {
             let (cc, sc) = (self.cos_c[j], self.sin_c[j]);
             for kk in 0..nz {
@@ -286,12 +310,13 @@ impl FilmSolver {
                 // Elastic shell: the asperity pressure follows the cell's own pressure through
                 // δ = C·p (zero for a rigid shell).
                 let dp_du = self.dp_du(cell) * (1.0 + dpa_dh * self.compliance.unwrap_or(0.0));
-                let dir = [cc * da, sc * da];
-                let dh = [-cc, -sc];
+                let z = self.z_c[kk];
+                let dir = [cc * da, sc * da, z * cc * da, z * sc * da];
+                let dh = [-cc, -sc, -z * cc, -z * sc];
                 let da_p = dp_du * du[cell];
-                for a in 0..2 {
+                for a in 0..4 {
                     fa[a] += da_p * dir[a];
-                    for (b, dhb) in dh.iter().enumerate() {
+                    for (b, dhb) in dh.iter().enumerate().take(ncols) {
                         let dp = dp_du * du[(1 + b) * n + cell] + dpa_dh * dhb;
                         k[a][b] += dp * dir[a];
                     }
@@ -332,5 +357,180 @@ impl FilmSolver {
             factorizations: self.factorizations,
             residual,
         })
+    }
+}
+
+/// Bordered iterations driven from outside: a coupled system (the crank train) linearizes
+/// every film at its current iterate, solves its own Newton system with the films' condensed
+/// stiffnesses, and moves each film with its journal. One film linear solve per iteration of
+/// the coupled system, instead of a film solved to its tolerance at every trial state.
+impl FilmSolver {
+    /// Starts the iterations of the current time step at journal state `state`, from the film
+    /// the step predictor gives there. The full grid is used (the tilt responses are odd about
+    /// the mid-plane). Refuses an FE compliance (its gap field is iterated around whole film
+    /// solves) and a film outside a transient on a fixed feed.
+    pub fn coupled_step_begin(&mut self, state: &JournalState) -> Result<(), FilmError> {
+        if self.fe.is_some() {
+            return Err(FilmError::InvalidInput {
+                field: "fe_compliance",
+                value: 0.0,
+                allowed: "no FE compliance in a coupled bordered step".into(),
+            });
+        }
+        let Some(tr) = &self.transient else {
+            return Err(FilmError::InvalidInput {
+                field: "transient",
+                value: 0.0,
+                allowed: "a transient started with begin_transient".into(),
+            });
+        };
+        if self.problem.feed_follows_journal() {
+            return Err(FilmError::InvalidInput {
+                field: "transient",
+                value: 0.0,
+                allowed: "a feed fixed in the bearing".into(),
+            });
+        }
+        self.coupled_start = Some((self.tangent_state, tr.step_fresh));
+        self.leave_mirror();
+        self.in_step = true;
+        self.update_geometry(state)?;
+        self.start_film(state);
+        self.impose_supply();
+        if self.compliance.is_some() {
+            // The gap depends on the predicted pressure.
+            self.update_geometry(state)?;
+        }
+        self.factorizations = 0;
+        self.krylov_iterations = 0;
+        self.coupled_responses = false;
+        self.coupled_stiffness = None;
+        let n = self.u.len();
+        self.coupled_du.clear();
+        self.coupled_du.resize(5 * n, 0.0);
+        Ok(())
+    }
+
+    /// Linearizes the film at the current iterate: its residual, load, and the film update
+    /// a = −J⁻¹R, solved for a film residual tolerance `film_tolerance` (relative; the
+    /// inexact-Newton tolerance follows from it) and kept for [`Self::coupled_step_advance`].
+    pub fn coupled_step_linearize(
+        &mut self,
+        film_tolerance: f64,
+    ) -> Result<FilmLinearization, FilmError> {
+        let n = self.u.len();
+        let (rmax, scale) = self.residual();
+        let rel = rmax / scale;
+        if !rel.is_finite() {
+            return Err(FilmError::NotConverged {
+                iterations: 0,
+                residual: rel,
+            });
+        }
+        let load = self.total_load();
+        self.fill_jacobian();
+        for cell in 0..n {
+            self.rhs[cell] = -self.res[cell];
+        }
+        let lin_tol = (0.1 * film_tolerance / rel.max(1e-300)).clamp(1e-10, 1e-2);
+        self.linear_solve(1, SolveAccuracy::Relative(lin_tol))?;
+        self.coupled_du[..n].copy_from_slice(&self.rhs[..n]);
+        let (load_change, _) = self.load_linearization(&self.coupled_du, 0);
+        Ok(FilmLinearization {
+            film_residual: rel,
+            film_tolerance: self.settings.tolerance,
+            load,
+            load_change,
+        })
+    }
+
+    /// After [`Self::coupled_step_linearize`]: the film's responses B = −J⁻¹R_s to the journal
+    /// state (from the latest LU applied once; kept for [`Self::coupled_step_advance`] and as
+    /// the next step's predictor) and the condensed stiffness d(load)/d[e_x, e_y, γ_x, γ_y] =
+    /// K_s + F_u·B of the film held on its linearized residual, rows as
+    /// [`FilmLinearization::load`]. Only needed where the journal is to move.
+    pub fn coupled_step_responses(&mut self) -> Result<[[f64; 4]; 4], FilmError> {
+        let n = self.u.len();
+        self.state_derivative_rhs(0, 4);
+        self.linear_solve(4, SolveAccuracy::Stale)?;
+        self.coupled_du[n..].copy_from_slice(&self.rhs[..4 * n]);
+        self.coupled_responses = true;
+        let (_, stiffness) = self.load_linearization(&self.coupled_du, 4);
+        self.coupled_stiffness = Some(stiffness);
+        Ok(stiffness)
+    }
+
+    /// Moves the film by λ·a + B·`ds` (the last linearization's; `ds` = [Δe_x, Δe_y, Δγ_x,
+    /// Δγ_y], m and rad) to the journal's new state `state`. With `ds` zero on a rigid shell
+    /// the gap stays as it is (and is not recomputed).
+    pub fn coupled_step_advance(
+        &mut self,
+        lambda: f64,
+        ds: [f64; 4],
+        state: &JournalState,
+    ) -> Result<(), FilmError> {
+        let n = self.u.len();
+        let du = &self.coupled_du;
+        if ds == [0.0; 4] {
+            for (u, a) in self.u.iter_mut().zip(&du[..n]) {
+                *u += lambda * a;
+            }
+        } else {
+            for (cell, u) in self.u.iter_mut().enumerate() {
+                *u += lambda * du[cell]
+                    + du[n + cell] * ds[0]
+                    + du[2 * n + cell] * ds[1]
+                    + du[3 * n + cell] * ds[2]
+                    + du[4 * n + cell] * ds[3];
+            }
+        }
+        if ds == [0.0; 4] && self.compliance.is_none() {
+            return Ok(());
+        }
+        self.update_geometry(state)
+    }
+
+    /// Ends the step at the current iterate (state `state`, last linearized as `lin`): its
+    /// solution (lean when [`super::FilmSettings::friction_and_flows`] is off, as a solve's),
+    /// with the last [`Self::coupled_step_responses`]' stiffness as its sensitivities (none
+    /// when the step took none), whose B becomes the next step's predictor.
+    /// [`Self::accept_step`] then makes it the new old level.
+    pub fn coupled_step_finish(
+        &mut self,
+        state: &JournalState,
+        lin: &FilmLinearization,
+        iterations: usize,
+    ) -> Result<FilmSolution, FilmError> {
+        let n = self.u.len();
+        self.in_step = false;
+        self.coupled_start = None;
+        self.has_warm_start = true;
+        let mut solution = self.outputs(state, iterations, lin.film_residual)?;
+        self.record_mass(&mut solution, state);
+        if self.coupled_responses {
+            self.tangent[..4 * n].copy_from_slice(&self.coupled_du[n..5 * n]);
+            self.tangent_cols = 4;
+            self.tangent_state = Some(*state);
+        }
+        solution.sensitivities = self
+            .coupled_stiffness
+            .take()
+            .map(|jacobian| Sensitivities { jacobian });
+        solution.factorizations = self.factorizations;
+        solution.krylov_iterations = self.krylov_iterations;
+        Ok(solution)
+    }
+
+    /// Abandons the step: the film goes back to the last accepted level, and the next solve
+    /// starts as the step's first would have.
+    pub fn coupled_step_abandon(&mut self) {
+        self.in_step = false;
+        if let Some((tangent_state, fresh)) = self.coupled_start.take() {
+            self.tangent_state = tangent_state;
+            if let Some(tr) = self.transient.as_mut() {
+                tr.step_fresh = fresh;
+                self.u.copy_from_slice(&tr.u_accepted);
+            }
+        }
     }
 }
