@@ -238,6 +238,7 @@ pub(crate) fn position_newton(
     let mut history: Vec<f64> = Vec::new();
     let mut damping = 1.0_f64;
     let mut from: Option<Backtrack> = None;
+    let cell_angle = std::f64::consts::TAU / solver.problem().grid.n_circ as f64;
     let mut it = 0;
     while it <= settings.max_iterations {
         let sol = match solver.solve(&state) {
@@ -324,6 +325,24 @@ pub(crate) fn position_newton(
         if step > 0.25 * c {
             dx *= 0.25 * c / step;
             dy *= 0.25 * c / step;
+        }
+        // In the asperities (a rough film below 3σ) the attitude turns by at most half a
+        // cell per iteration: there the film force is smooth only between the grid's cells,
+        // and the sensitivities of the current cells see nothing of the next ones (the thin
+        // films that needed the backtracking above kept proposing turns of a cell or more,
+        // 4× too long).
+        let e_now = state.ex_m.hypot(state.ey_m);
+        if e_now > 0.0 && sol.h_min_m < 3.0 * sigma {
+            let turn = (dy * state.ex_m - dx * state.ey_m) / e_now;
+            let allowed = 0.5 * cell_angle * e_now.max(0.1 * c);
+            if turn.abs() > allowed {
+                let k = allowed / turn.abs();
+                let (rx, ry) = (state.ex_m / e_now, state.ey_m / e_now);
+                let radial = dx * rx + dy * ry;
+                let (tx, ty) = (dx - radial * rx, dy - radial * ry);
+                dx = radial * rx + k * tx;
+                dy = radial * ry + k * ty;
+            }
         }
         let (nx, ny) = (state.ex_m + dx, state.ey_m + dy);
         let e_new = nx.hypot(ny);
