@@ -426,4 +426,18 @@ fn coupled_load_model_tilts_the_journals_and_shares_the_loads_differently() {
     assert!(rows.iter().any(|r| num(r, "max_tilt_urad") > 10.0));
     assert!(dir.join("cpl").join("tilts.svg").is_file());
     assert!(!dir.join("det").join("tilts.svg").exists());
+    // How the train converged, in the coupled summary only.
+    let summary = |d: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.join(d).join("summary.json")).unwrap())
+            .unwrap()
+    };
+    assert!(summary("det").get("crank_train").is_none());
+    let train = &summary("cpl")["crank_train"];
+    let count = |k: &str| train[k].as_u64().unwrap_or_else(|| panic!("{k}: {train}"));
+    assert!((1..=2).contains(&count("cycles")));
+    // Every step takes at least one Newton iteration, and few fall back.
+    let steps = 720 / 8;
+    assert!(count("newton_iterations") >= steps, "{train}");
+    assert!(count("bordered_fallbacks") * 10 <= steps, "{train}");
+    assert!(train["film_wall_s"].as_f64().unwrap() > 0.0);
 }

@@ -137,8 +137,42 @@ pub struct ConditionRun {
     pub film_temperature_c: f64,
     /// Per bearing, MB1 first.
     pub bearings: Vec<BearingRun>,
+    /// How the crank train converged (coupled loads only).
+    pub crank_train: Option<TrainNumerics>,
     /// Wall time, s.
     pub wall_s: f64,
+}
+
+/// How a coupled run's crank train converged: what to look at when a run is slow or its
+/// answers look odd.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct TrainNumerics {
+    /// Start-up cycles on coarser films before the cycles on the run's grid.
+    pub startup_cycles: usize,
+    /// Cycles on the run's grid.
+    pub cycles: usize,
+    /// Newton iterations of the train over the last cycle.
+    pub newton_iterations: usize,
+    /// Steps of the last cycle whose bordered iterations did not converge (taken by the
+    /// nested Newton step instead).
+    pub bordered_fallbacks: usize,
+    /// Steps of the last cycle retaken in sub-steps.
+    pub substepped_steps: usize,
+    /// Wall time in the films over the whole run, s.
+    pub film_wall_s: f64,
+}
+
+impl TrainNumerics {
+    fn of(r: &CrankTrainResult) -> Self {
+        Self {
+            startup_cycles: r.startup_cycles,
+            cycles: r.cycles,
+            newton_iterations: r.newton_iterations,
+            bordered_fallbacks: r.bordered_fallbacks,
+            substepped_steps: r.substepped_steps,
+            film_wall_s: r.support_wall_s,
+        }
+    }
 }
 
 impl ConditionRun {
@@ -348,6 +382,7 @@ pub fn run_condition(
             heat_balance: temperatures[i].1,
             shifted_from: None,
         };
+    let mut numerics = None;
     let bearings: Vec<BearingRun> = match study.numerics.load_model {
         LoadModel::Determinate => {
             let mut runs: Vec<Option<BearingRun>> = loads
@@ -395,6 +430,7 @@ pub fn run_condition(
                     report(i, f)
                 }
             })?;
+            numerics = Some(TrainNumerics::of(&train));
             train
                 .bearings
                 .into_iter()
@@ -425,6 +461,7 @@ pub fn run_condition(
         film_temperature_c: bearings.iter().map(|b| b.film_temperature_c).sum::<f64>()
             / bearings.len().max(1) as f64,
         bearings,
+        crank_train: numerics,
         wall_s: start.elapsed().as_secs_f64(),
     })
 }

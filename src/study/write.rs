@@ -2,7 +2,7 @@
 //! and the study report, all into a staged folder that replaces the old results only when
 //! complete.
 
-use super::run::{mean_contact_ratio, ConditionRun};
+use super::run::{mean_contact_ratio, ConditionRun, TrainNumerics};
 use crate::endurance::{weigh, ConditionFigures, EnduranceFigures};
 use crate::output::{line_plot, OutputError, Series, StagedOutput};
 
@@ -155,6 +155,9 @@ pub struct ConditionSummary {
     pub periodic: bool,
     /// Wall time, s.
     pub wall_s: f64,
+    /// How the crank train converged (coupled loads only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub crank_train: Option<TrainNumerics>,
     /// Per bearing.
     pub bearings: Vec<BearingRow>,
 }
@@ -174,6 +177,7 @@ pub fn condition_summary(run: &ConditionRun) -> ConditionSummary {
         max_p_max_mpa: run.max_p_max_pa() * 1e-6,
         periodic: run.periodic(),
         wall_s: run.wall_s,
+        crank_train: run.crank_train,
         bearings: bearing_rows(run),
     }
 }
