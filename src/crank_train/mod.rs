@@ -24,8 +24,14 @@
 //! (BDF2) step of the mass-conserving Reynolds equation, so squeeze and cavitation history are
 //! in it. The modal rows carry no support force and are linear, so they are eliminated exactly
 //! (a Schur complement built once per step length); Newton runs on the journal DOFs only, with
-//! the Jacobian K̄_S + Σ GᵀJⱼG from the supports' sensitivities, a backtracking line search, and
-//! the supports solved in parallel (rayon). A step whose Newton fails is retaken in 4, then 16
+//! the supports in parallel (rayon). A step first runs bordered iterations
+//! ([`CrankTrainSettings::bordered_steps`]): each film is linearized once per iteration at its
+//! current, unconverged iterate (its update a = −J⁻¹R and responses B = −J⁻¹R_s), the train
+//! solves (K̄_S + Σ GᵀKⱼG) Δq = −r − Σ GᵀF_u·aⱼ with the condensed stiffnesses Kⱼ = K_s + F_u·B,
+//! and every film moves with its journal by a + B·Δs, until forces and films both converge.
+//! Where that fails (or a support cannot, e.g. an FE housing) the nested step runs: the films
+//! solved to their tolerance at every trial state, the Jacobian K̄_S + Σ GᵀJⱼG from their
+//! sensitivities, a backtracking line search. A step whose Newton fails is retaken in 4, then 16
 //! sub-steps from the same old levels, then 64.
 //!
 //! The bearing housings are rigid and on one straight line (their centres at the origin of
@@ -53,9 +59,10 @@
 //!   grids, whose shaft state and films then carry over to the films' own grids
 //!   ([`CrankTrainSettings::coarse_start_cycles`]); periodicity is judged from the second
 //!   cycle on the own grids.
-//! - Cost: each Newton iteration solves all seven films; with exact film sensitivities a step
-//!   takes about five iterations (the film force is only piecewise smooth: the cavitation set
-//!   changes between iterations), and the film solves are >95 % of the time.
+//! - Cost: the films are >95 % of the time. A bordered step takes about 6.5 film
+//!   linearizations (the film's residual after the step predictor is ~0.4 and its cavitation
+//!   set moves a ring of cells per iteration), half the factorizations of the nested step
+//!   (BENCHMARKS.md, session 18); about 1 % of the steps fall back to the nested step.
 
 mod support;
 
