@@ -179,7 +179,7 @@ pub struct CrankTrainResult {
     pub periodicity_residual: f64,
     /// Whether the periodicity tolerance was reached.
     pub periodic: bool,
-    /// Newton iterations over the last cycle.
+    /// Newton iterations over the last cycle (a bordered step's that fell back included).
     pub newton_iterations: usize,
     /// Support solves (all bearings) over the last cycle.
     pub support_solves: usize,
@@ -508,10 +508,10 @@ impl Train<'_> {
 
     /// The step of [`Self::step`] by bordered iterations: every support linearized once per
     /// iteration (one film linear solve) at its current iterate, the train's Newton system
-    /// on their condensed stiffnesses, and each support moved with its journal. `None` when a
-    /// support cannot take them or the iteration does not converge in
-    /// [`BORDERED_MAX_ITERATIONS`]: the supports are then back at their last accepted step,
-    /// for [`Self::step`].
+    /// on their condensed stiffnesses, and each support moved with its journal. `Err` (the
+    /// linearizations spent) when a support cannot take them or the iteration does not
+    /// converge in [`BORDERED_MAX_ITERATIONS`]: the supports are then back at their last
+    /// accepted step, for [`Self::step`].
     ///
     /// Why: [`Self::step`] solves every film to its tolerance at every trial state, 8–9 film
     /// Newton iterations per step over ~4 train iterations (session 16), most of them on
@@ -526,9 +526,12 @@ impl Train<'_> {
         qnm1: &DVector<f64>,
         guess: &DVector<f64>,
         wall: &mut f64,
-    ) -> Option<Step> {
+    ) -> Result<Step, usize> {
         let nb = self.shaft.n_boundary;
-        let f = self.shaft.load_vector(&self.pin_forces(crank_deg)).ok()?;
+        let f = self
+            .shaft
+            .load_vector(&self.pin_forces(crank_deg))
+            .map_err(|_| 0usize)?;
         let g = sys.rhs(self.shaft, &f, qn, qnm1);
         let h = sys.boundary_rhs(&g);
         let mut qb = guess.rows(0, nb).into_owned();
@@ -544,8 +547,9 @@ impl Train<'_> {
         let abandon = |supports: &mut [S]| supports.iter_mut().for_each(|s| s.bordered_abandon());
         if !began.iter().all(|b| *b) {
             abandon(supports);
-            return None;
+            return Err(0);
         }
+        let mut spent = 0;
         let mut merits: Vec<f64> = Vec::with_capacity(BORDERED_MAX_ITERATIONS + 1);
         let mut damping = 1.0_f64;
         for it in 0..=BORDERED_MAX_ITERATIONS {
@@ -555,9 +559,10 @@ impl Train<'_> {
                 .map(|s| s.bordered_linearize(BORDERED_FILM_TOLERANCE))
                 .collect();
             *wall += t.elapsed().as_secs_f64();
+            spent += 1;
             let Ok(lins) = lins else {
                 abandon(supports);
-                return None;
+                return Err(spent);
             };
             let loads: Vec<[f64; 4]> = lins.iter().map(|l| l.load).collect();
             let (r, norm, _) = self.residual_of_loads(sys, &h, &qb, &loads);
@@ -581,10 +586,10 @@ impl Train<'_> {
                 *wall += t.elapsed().as_secs_f64();
                 let Ok(sols) = sols else {
                     abandon(supports);
-                    return None;
+                    return Err(spent);
                 };
                 let q = sys.full(&g, &qb);
-                return Some(Step {
+                return Ok(Step {
                     qb,
                     q,
                     sols,
@@ -674,7 +679,7 @@ impl Train<'_> {
             states = next;
         }
         abandon(supports);
-        None
+        Err(spent)
     }
 
     /// One implicit step of length Δt (system `sys`) ending at crank angle `crank_deg`, from
@@ -1046,14 +1051,18 @@ fn march<S: JournalSupport>(
             let bordered = if settings.bordered_steps {
                 train.bordered_step(supports, &system, run_deg, &q, &q_prev, &guess, &mut wall)
             } else {
-                None
+                Err(0)
             };
-            if settings.bordered_steps && bordered.is_none() {
-                fallbacks += 1;
-            }
             let stepped = match bordered {
-                Some(s) => Ok(s),
-                None => train.step(supports, &system, run_deg, &q, &q_prev, guess, &mut wall),
+                Ok(s) => Ok(s),
+                Err(spent) => {
+                    // The bordered iterations spent count with the step's Newton iterations.
+                    if settings.bordered_steps {
+                        fallbacks += 1;
+                        newton += spent;
+                    }
+                    train.step(supports, &system, run_deg, &q, &q_prev, guess, &mut wall)
+                }
             };
             let mut step = match stepped {
                 Ok(s) => s,

@@ -151,7 +151,8 @@ pub struct TrainNumerics {
     pub startup_cycles: usize,
     /// Cycles on the run's grid.
     pub cycles: usize,
-    /// Newton iterations of the train over the last cycle.
+    /// Newton iterations of the train over the last cycle (bordered iterations that fell
+    /// back to the nested step included).
     pub newton_iterations: usize,
     /// Steps of the last cycle whose bordered iterations did not converge (taken by the
     /// nested Newton step instead).
