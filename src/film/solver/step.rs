@@ -534,3 +534,91 @@ impl FilmSolver {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::film::{FilmProblem, FilmSettings, Grid, SensitivityMode, Supply, SupplyFeature};
+    use std::f64::consts::PI;
+
+    /// The coupled step's film, iterated at a fixed tilted journal state, is the transient
+    /// solve's film there: the same force and moment, and its condensed stiffness (a separate
+    /// sum over the cells, moment rows included) the solve's exact sensitivities. The film is
+    /// isoviscous and rigid, so its Jacobian depends only on the gap and the cavitation set,
+    /// and the LU the responses come from is exact once the set has settled: agreement to
+    /// 1e-7 of each row's largest entry (the solve's sensitivities are to 1e-9).
+    #[test]
+    fn a_coupled_step_at_a_fixed_state_is_the_transient_solve_there() {
+        let mut prob = FilmProblem::representative_main_bearing(Grid {
+            n_axial: 8,
+            n_circ: 64,
+        });
+        prob.supply = vec![Supply {
+            feature: SupplyFeature::AxialGroove {
+                center_rad: PI / 2.0,
+                width_rad: 5f64.to_radians(),
+            },
+            pressure_pa: 3e5,
+        }];
+        let c = prob.geometry.clearance_m;
+        let settings = FilmSettings {
+            sensitivities: SensitivityMode::Exact,
+            tilt_sensitivities: true,
+            ..Default::default()
+        };
+        let mut film = FilmSolver::with_problem(prob, settings).unwrap();
+        let s0 = JournalState {
+            ex_m: 0.5 * c,
+            ey_m: -0.4 * c,
+            tilt_x: 1e-4,
+            tilt_y: -2e-4,
+        };
+        film.solve(&s0).unwrap();
+        film.begin_transient(1e-4).unwrap();
+        let s1 = JournalState {
+            ex_m: s0.ex_m + 0.02 * c,
+            ey_m: s0.ey_m - 0.01 * c,
+            tilt_x: 1.2e-4,
+            tilt_y: -1.9e-4,
+        };
+        let reference = film.solve(&s1).unwrap();
+        let jac = reference.sensitivities.unwrap().jacobian;
+        let load = [
+            reference.force_n[0],
+            reference.force_n[1],
+            reference.moment_nm[0],
+            reference.moment_nm[1],
+        ];
+        film.reset();
+        film.coupled_step_begin(&s1).unwrap();
+        let mut lin = film.coupled_step_linearize(1e-10).unwrap();
+        let mut its = 0;
+        while lin.film_residual > 1e-10 {
+            film.coupled_step_advance(1.0, [0.0; 4], &s1).unwrap();
+            lin = film.coupled_step_linearize(1e-10).unwrap();
+            its += 1;
+            assert!(its < 30, "no convergence: {}", lin.film_residual);
+        }
+        let k = film.coupled_step_responses().unwrap();
+        for r in 0..4 {
+            let scale = load.iter().take(2).fold(0.0f64, |a, x| a.max(x.abs()));
+            let scale = if r < 2 { scale } else { scale * 0.02 };
+            assert!(
+                (lin.load[r] - load[r]).abs() < 1e-7 * scale,
+                "load {r}: {} vs {}",
+                lin.load[r],
+                load[r]
+            );
+            let row = jac[r].iter().fold(0.0f64, |a, x| a.max(x.abs()));
+            for s in 0..4 {
+                assert!(
+                    (k[r][s] - jac[r][s]).abs() <= 1e-7 * row,
+                    "stiffness [{r}][{s}]: {} vs {}",
+                    k[r][s],
+                    jac[r][s]
+                );
+            }
+        }
+        film.coupled_step_abandon();
+    }
+}
