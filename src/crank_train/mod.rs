@@ -49,9 +49,11 @@
 //!   films an elastic shell (thin-layer compliance, [`crate::elastic`]); on one tilted film
 //!   (tilt 2e-4, edge near contact) that brings p_max from 2558 / 2344 / 1787 MPa (rigid) to
 //!   80.1 / 78.5 / 80.7 MPa on 8 × 64 / 12 × 120 / 24 × 240 (tests/film_elastic.rs). In the
-//!   coupled cycle at 1900 rpm a 1 mm layer gives 242 / 267 MPa and h_min 0.78 / 0.74 µm on
-//!   8 × 64 at 8° / 12 × 120 at 4° (rigid: 554 / 870 MPa, 0.94 / 0.57 µm); a 3 mm layer
-//!   176 MPa and 0.36 µm on 8 × 64. (That case stalled while the supports kept the journal
+//!   coupled cycle at 1900 rpm a 1 mm layer gives 241 / 266 / 273 MPa and h_min 0.78 / 0.53 /
+//!   0.19 µm on 8 × 64 at 8° / 12 × 120 / 24 × 240 at 4° (rigid: 554 / 870 / 1604 MPa, 0.94 /
+//!   0.57 / 0.19 µm): the pressure converges, the edge film does not (the thinnest film of a
+//!   shell without edge relief is at the very edge, which finer axial cells approach); a 3 mm
+//!   layer 179 MPa and 0.21 µm on 12 × 120. (That case stalled while the supports kept the journal
 //!   inside the rigid clearance circle: an elastic shell recedes, and the journal now may
 //!   follow it, [`JournalSupport::admissible`].) A compliance matrix condensed from an FE
 //!   model of the housing works the same way (`[main_bearings] fe_compliance_*`).
