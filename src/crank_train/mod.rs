@@ -508,6 +508,24 @@ impl Train<'_> {
         (r, worst, sum.sqrt())
     }
 
+    /// The right-hand sides of the step ending at `crank_deg` from old levels qₙ, qₙ₋₁: the
+    /// full one g and its journal part h.
+    fn step_rhs(
+        &self,
+        sys: &StepSystem,
+        crank_deg: f64,
+        qn: &DVector<f64>,
+        qnm1: &DVector<f64>,
+    ) -> Result<(DVector<f64>, DVector<f64>), String> {
+        let f = self
+            .shaft
+            .load_vector(&self.pin_forces(crank_deg))
+            .map_err(|e| e.to_string())?;
+        let g = sys.rhs(self.shaft, &f, qn, qnm1);
+        let h = sys.boundary_rhs(&g);
+        Ok((g, h))
+    }
+
     /// The step of [`Self::step`] by bordered iterations: every support linearized once per
     /// iteration (one film linear solve) at its current iterate, the train's Newton system
     /// on their condensed stiffnesses, and each support moved with its journal. `Err` (the
@@ -530,12 +548,9 @@ impl Train<'_> {
         wall: &mut f64,
     ) -> Result<Step, usize> {
         let nb = self.shaft.n_boundary;
-        let f = self
-            .shaft
-            .load_vector(&self.pin_forces(crank_deg))
+        let (g, h) = self
+            .step_rhs(sys, crank_deg, qn, qnm1)
             .map_err(|_| 0usize)?;
-        let g = sys.rhs(self.shaft, &f, qn, qnm1);
-        let h = sys.boundary_rhs(&g);
         let mut qb = guess.rows(0, nb).into_owned();
         self.clamp(supports, &mut qb);
         let mut states = self.states(&qb);
@@ -596,7 +611,7 @@ impl Train<'_> {
                     q,
                     sols,
                     newton: it,
-                    solves: it * supports.len(),
+                    solves: spent * supports.len(),
                     accepted: false,
                 });
             }
@@ -698,12 +713,9 @@ impl Train<'_> {
         wall: &mut f64,
     ) -> Result<Step, StepFailure> {
         let nb = self.shaft.n_boundary;
-        let f = self
-            .shaft
-            .load_vector(&self.pin_forces(crank_deg))
-            .map_err(|e| StepFailure::Stalled(e.to_string()))?;
-        let g = sys.rhs(self.shaft, &f, qn, qnm1);
-        let h = sys.boundary_rhs(&g);
+        let (g, h) = self
+            .step_rhs(sys, crank_deg, qn, qnm1)
+            .map_err(StepFailure::Stalled)?;
         let mut solves = 0;
         // From the guess, and from the last position if the supports refuse the guess.
         let mut qb = guess.rows(0, nb).into_owned();

@@ -147,15 +147,7 @@ impl FilmSolver {
             s.ex_m *= 0.98 * e_max / e0;
             s.ey_m *= 0.98 * e_max / e0;
         }
-        self.update_geometry(&s)?;
-        self.start_film(&s);
-        self.impose_supply();
-        if self.compliance.is_some() {
-            // The gap depends on the predicted pressure.
-            self.update_geometry(&s)?;
-        }
-        self.factorizations = 0;
-        self.krylov_iterations = 0;
+        self.start_iterate(&s)?;
         let mut du = vec![0.0; 3 * n];
         let mut k_film = [[0.0; 2]; 2];
         let mut it = 0;
@@ -260,6 +252,22 @@ impl FilmSolver {
             s.ey_m = ty;
             self.update_geometry(&s)?;
         }
+    }
+
+    /// The first iterate of a bordered iteration at journal state `s`: the gap there and the
+    /// predicted film (with an elastic shell, the gap of the predicted pressure); the
+    /// iteration's factorization and Krylov counts reset.
+    fn start_iterate(&mut self, s: &JournalState) -> Result<(), FilmError> {
+        self.update_geometry(s)?;
+        self.start_film(s);
+        self.impose_supply();
+        if self.compliance.is_some() {
+            // The gap depends on the predicted pressure.
+            self.update_geometry(s)?;
+        }
+        self.factorizations = 0;
+        self.krylov_iterations = 0;
+        Ok(())
     }
 
     /// Film plus asperity force and moment [F_x, F_y, M_x, M_y] on the journal at the current
@@ -394,15 +402,7 @@ impl FilmSolver {
         self.coupled_start = Some((self.tangent_state, tr.step_fresh));
         self.leave_mirror();
         self.in_step = true;
-        self.update_geometry(state)?;
-        self.start_film(state);
-        self.impose_supply();
-        if self.compliance.is_some() {
-            // The gap depends on the predicted pressure.
-            self.update_geometry(state)?;
-        }
-        self.factorizations = 0;
-        self.krylov_iterations = 0;
+        self.start_iterate(state)?;
         self.coupled_responses = false;
         self.coupled_stiffness = None;
         let n = self.u.len();
