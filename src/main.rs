@@ -4,8 +4,8 @@
 use anyhow::Result;
 use clap::{Parser, Subcommand, ValueEnum};
 use lubeopt::film::{
-    chart_point, solve_equilibrium, BearingGeometry, EquilibriumSettings, FilmError, FilmProblem,
-    FilmSettings, FilmSolver, FilmViscosity, Grid, LoadTarget, Supply, SupplyFeature,
+    chart_point, solve_equilibrium, BearingGeometry, EdgeRelief, EquilibriumSettings, FilmError,
+    FilmProblem, FilmSettings, FilmSolver, FilmViscosity, Grid, LoadTarget, Supply, SupplyFeature,
 };
 use lubeopt::oil::{database, ViscosityModel};
 use lubeopt::surface::{effective_modulus_pa, AsperityModel, Contact, Roughness};
@@ -289,6 +289,13 @@ struct BearingArgs {
     /// Shell lining Poisson ratio.
     #[arg(long, default_value_t = 0.33)]
     nu_shell: f64,
+    /// Edge relief of the shell bore: depth at each edge, µm (parabolic over
+    /// --edge-relief-width-mm). Default: a plain cylindrical bore.
+    #[arg(long, requires = "edge_relief_width_mm")]
+    edge_relief_um: Option<f64>,
+    /// Axial width of the edge relief zone at each edge, mm.
+    #[arg(long, requires = "edge_relief_um")]
+    edge_relief_width_mm: Option<f64>,
 }
 
 /// A user-input error: printed as one line, exit code 2.
@@ -565,6 +572,27 @@ fn build_problem(
             }
         }
     };
+    let edge_relief = match (a.edge_relief_um, a.edge_relief_width_mm) {
+        (Some(depth), Some(width)) => {
+            let depth_max = (c * 1e6).max(50.0);
+            if !(depth.is_finite() && (0.0..=depth_max).contains(&depth)) {
+                return Err(bad(format!(
+                    "--edge-relief-um = {depth}: allowed 0 to {depth_max} µm (the clearance or 50 µm)"
+                )));
+            }
+            let width_max = 0.25 * l * 1e3;
+            if !(width.is_finite() && (0.0..=width_max).contains(&width)) {
+                return Err(bad(format!(
+                    "--edge-relief-width-mm = {width}: allowed 0 to {width_max} mm (a quarter of the width)"
+                )));
+            }
+            EdgeRelief {
+                depth_m: depth * 1e-6,
+                width_m: width * 1e-3,
+            }
+        }
+        _ => EdgeRelief::NONE,
+    };
     let e_star = effective_modulus_pa(
         a.e_journal_gpa * 1e9,
         a.nu_journal,
@@ -576,6 +604,7 @@ fn build_problem(
             radius_m: 0.5 * d,
             length_m: l,
             clearance_m: c,
+            edge_relief,
         },
         grid,
         supply: vec![Supply {

@@ -154,6 +154,31 @@ fn bad_input_is_a_clear_error_with_exit_code_2() {
         &with(&["--clearance-um", "50", "--load-n", "1000", "--grid", "2x8"]),
         "--grid",
     );
+    // An edge relief zone wider than a quarter of the 50 mm width; a depth without a width.
+    assert_input_error(
+        &with(&[
+            "--clearance-um",
+            "50",
+            "--load-n",
+            "1000",
+            "--edge-relief-um",
+            "10",
+            "--edge-relief-width-mm",
+            "20",
+        ]),
+        "--edge-relief-width-mm",
+    );
+    assert_input_error(
+        &with(&[
+            "--clearance-um",
+            "50",
+            "--load-n",
+            "1000",
+            "--edge-relief-um",
+            "10",
+        ]),
+        "--edge-relief-width-mm",
+    );
     assert_input_error(
         &["steady", "--l-over-d", "0.5", "--eccentricity", "1.0"],
         "--eccentricity",

@@ -404,6 +404,7 @@ fn short_bearing_mobility_reference_agrees_in_minimum_film() {
         radius_m: 0.05,
         length_m: 0.02,
         clearance_m: c,
+        edge_relief: EdgeRelief::NONE,
     };
     prob.supply = vec![Supply {
         feature: groove(),

@@ -12,6 +12,7 @@ fn squeeze_problem(l_over_d: f64) -> FilmProblem {
             radius_m: r,
             length_m: l_over_d * 2.0 * r,
             clearance_m: 50e-6,
+            edge_relief: EdgeRelief::NONE,
         },
         grid: Grid {
             n_axial: 24,

@@ -217,7 +217,15 @@ impl JournalSupport for FilmSolver {
         // An elastic shell recedes under the film: the journal may follow it (by up to 1.5×
         // the largest opening of the last solve, which the next solve then updates).
         let e_max = e_max + 1.5 * self.elastic_opening_m();
-        within_clearance(state, e_max, 0.5 * p.geometry.length_m)
+        let half = 0.5 * p.geometry.length_m;
+        let relief = p.geometry.edge_relief;
+        if !relief.is_active() {
+            return within_clearance(state, e_max, half);
+        }
+        // An edge relief opens the bore towards the edges: the limit holds where the relief
+        // starts, and at the edges it is the relief's depth further out.
+        let s = within_clearance(state, e_max + relief.depth_m, half);
+        within_clearance(s, e_max, half - relief.width_m)
     }
 
     fn clearance_and_width_m(&self) -> (f64, f64) {
@@ -390,6 +398,43 @@ impl JournalSupport for LinearSupport {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// With an edge relief a journal's edge may go as far out as the relief is deep, but not
+    /// the journal where the relief starts.
+    #[test]
+    fn a_relieved_bore_admits_its_depth_at_the_edges() {
+        use crate::film::{EdgeRelief, FilmProblem, FilmSettings, Grid};
+        let mut p = FilmProblem::representative_main_bearing(Grid {
+            n_axial: 8,
+            n_circ: 64,
+        });
+        p.geometry.edge_relief = EdgeRelief {
+            depth_m: 10e-6,
+            width_m: 3e-3,
+        };
+        let (c, sigma) = (p.geometry.clearance_m, p.roughness.sigma_m());
+        let film = FilmSolver::with_problem(p, FilmSettings::default()).unwrap();
+        let e_max = c + 2.0 * sigma;
+        let (half, z0) = (0.02, 0.017);
+        // The mid-plane at e_max − 20 µm, tilted so that the edge z = +L/2 is 21 µm further
+        // out: past e_max, inside e_max + depth, and the relief's start (17.85 µm further out)
+        // inside e_max. Kept as it is.
+        let tilted = |edge_out: f64| JournalState {
+            ex_m: 0.0,
+            ey_m: -(e_max - 20e-6),
+            tilt_x: 0.0,
+            tilt_y: -edge_out / half,
+        };
+        let s = tilted(21e-6);
+        assert!(s.ey_m.abs() + half * s.tilt_y.abs() > e_max);
+        assert_eq!(film.admissible(s), s);
+        // Further out, the relief's start would pass e_max: pulled back onto it.
+        let a = film.admissible(tilted(30e-6));
+        for sign in [1.0, -1.0] {
+            let e = (a.ex_m + sign * z0 * a.tilt_x).hypot(a.ey_m + sign * z0 * a.tilt_y);
+            assert!(e <= e_max * (1.0 + 1e-12), "relief start at {e}");
+        }
+    }
 
     #[test]
     fn clamped_states_stay_inside_at_both_edges() {

@@ -1,8 +1,8 @@
 //! Classic design-chart quantities (Raimondi & Boyd) of one film solution.
 
 use super::{
-    BearingGeometry, FilmError, FilmProblem, FilmSettings, FilmSolver, FilmViscosity, Grid,
-    JournalState, Supply, SupplyFeature,
+    BearingGeometry, EdgeRelief, FilmError, FilmProblem, FilmSettings, FilmSolver, FilmViscosity,
+    Grid, JournalState, Supply, SupplyFeature,
 };
 use crate::surface::{AsperityModel, Contact, Roughness};
 use std::f64::consts::PI;
@@ -42,6 +42,7 @@ pub fn chart_problem(l_over_d: f64, grid: Grid) -> FilmProblem {
             radius_m: r,
             length_m: l_over_d * 2.0 * r,
             clearance_m: 1e-3 * r,
+            edge_relief: EdgeRelief::NONE,
         },
         grid,
         supply: vec![Supply {

@@ -14,6 +14,62 @@ pub struct BearingGeometry {
     pub length_m: f64,
     /// Radial clearance c, m.
     pub clearance_m: f64,
+    /// Edge relief of the shell bore (none by default).
+    pub edge_relief: EdgeRelief,
+}
+
+/// Edge relief (crowning) of the shell bore: over the last `width_m` of each edge the bore
+/// opens by a parabolic profile, δ(z) = depth·((|z| − (L/2 − width))/width)², zero slope
+/// where it starts and `depth_m` at the edge.
+///
+/// Why: real main bearing shells carry an edge relief so that a journal tilted by the
+/// crankshaft's bending does not run on the bore's sharp edge. Without it the thinnest film of
+/// a tilted journal sits at the very edge cell; with it, where the relief starts
+/// (tests/film_edge_relief.rs).
+///
+/// What it does not do (measured, BENCHMARKS.md session 19): it does not make the coupled
+/// crank train's end-bearing film grid-converged. At 1900 rpm, 10 µm over 3 mm, rigid shells,
+/// MB1's cycle minimum is 0.51 / 0.29 / −0.12 µm on 12 × 120 / 16 × 160 / 24 × 240 cells
+/// (plain bore: 0.58 / – / 0.19 µm). The tilted journal then bears on the relief's start
+/// instead of the edge, and that concentrated rigid contact sharpens as the axial cells shrink.
+/// Resolve the zone with axial cells narrower than its width.
+///
+/// Limits: the relief is the same all around the bore and on both edges. The relief zone is
+/// solved with the same averaged Reynolds equation, since its film is still thin against the
+/// bore's length scales (depths of micrometres over millimetres).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EdgeRelief {
+    /// Radial depth of the relief at each edge, m (0: none).
+    pub depth_m: f64,
+    /// Axial width of the relief zone at each edge, m (0: none; at most L/2).
+    pub width_m: f64,
+}
+
+impl EdgeRelief {
+    /// No relief: a plain cylindrical bore.
+    pub const NONE: EdgeRelief = EdgeRelief {
+        depth_m: 0.0,
+        width_m: 0.0,
+    };
+
+    /// True when the bore has a relief.
+    pub fn is_active(&self) -> bool {
+        self.depth_m > 0.0 && self.width_m > 0.0
+    }
+
+    /// Gap added by the relief at axial position `z_m` (from the mid-plane) of a bearing
+    /// `length_m` wide, m.
+    pub fn gap_m(&self, z_m: f64, length_m: f64) -> f64 {
+        if !self.is_active() {
+            return 0.0;
+        }
+        let x = (z_m.abs() - (0.5 * length_m - self.width_m)) / self.width_m;
+        if x <= 0.0 {
+            0.0
+        } else {
+            self.depth_m * x.min(1.0).powi(2)
+        }
+    }
 }
 
 /// Finite-volume grid of the unwrapped film.
@@ -126,6 +182,7 @@ impl FilmProblem {
                 radius_m: 0.0575,
                 length_m: 0.04,
                 clearance_m: 55e-6,
+                edge_relief: EdgeRelief::NONE,
             },
             grid,
             supply: vec![Supply {
@@ -153,6 +210,24 @@ impl FilmProblem {
         positive("radius_m", g.radius_m)?;
         positive("length_m", g.length_m)?;
         positive("clearance_m", g.clearance_m)?;
+        let r = g.edge_relief;
+        if !(r.depth_m >= 0.0 && r.depth_m <= g.clearance_m.max(50e-6)) {
+            return Err(FilmError::InvalidInput {
+                field: "edge_relief.depth_m",
+                value: r.depth_m,
+                allowed: format!(
+                    "[0, {:e}] m (up to the clearance or 50 µm)",
+                    g.clearance_m.max(50e-6)
+                ),
+            });
+        }
+        if !(r.width_m >= 0.0 && r.width_m <= 0.5 * g.length_m) {
+            return Err(FilmError::InvalidInput {
+                field: "edge_relief.width_m",
+                value: r.width_m,
+                allowed: format!("[0, {:e}] m (up to half the width)", 0.5 * g.length_m),
+            });
+        }
         if g.clearance_m >= 0.1 * g.radius_m {
             return Err(FilmError::InvalidInput {
                 field: "clearance_m",

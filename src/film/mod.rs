@@ -119,7 +119,9 @@ pub use equilibrium::{
     solve_force_moment_balance, Equilibrium, EquilibriumSettings, JournalInertia, LoadTarget,
     SMOOTH_EPS_MAX,
 };
-pub use geometry::{BearingGeometry, FilmProblem, Grid, JournalState, Supply, SupplyFeature};
+pub use geometry::{
+    BearingGeometry, EdgeRelief, FilmProblem, Grid, JournalState, Supply, SupplyFeature,
+};
 pub use pattern::FilmPattern;
 pub use solution::{FilmSolution, Sensitivities};
 pub use solver::{

@@ -1326,8 +1326,11 @@ impl FilmSolver {
         } else {
             self.deformation.as_deref()
         };
+        // The shell's edge relief opens the gap by a profile of z alone.
+        let relief = g.edge_relief;
         let gap = |cos: f64, sin: f64, z: f64| {
             c - (st.ex_m + st.tilt_x * z) * cos - (st.ey_m + st.tilt_y * z) * sin
+                + relief.gap_m(z, g.length_m)
         };
         // Every array this loop reads or writes, borrowed once (the loop is a fifth of a
         // transient step's time; through `self` each access reloads pointers and lengths).
@@ -1345,7 +1348,7 @@ impl FilmSolver {
         // An aligned journal on a rigid shell: the gap depends on θ only, so every cell and
         // face of a column of cells has the same coefficients (bit for bit: the same
         // arguments), looked up once per column instead of once per cell.
-        if st.tilt_x == 0.0 && st.tilt_y == 0.0 && delta.is_none() {
+        if st.tilt_x == 0.0 && st.tilt_y == 0.0 && delta.is_none() && !relief.is_active() {
             for j in 0..nc {
                 let h = gap(cos_c[j], sin_c[j], 0.0);
                 let (pa, dpa) = contact.pressure_and_derivative(h, sigma);

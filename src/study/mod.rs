@@ -18,7 +18,7 @@ pub mod write;
 
 use crate::elastic::{FeCompliance, LayerCompliance};
 use crate::engine::{Engine, PressureTrace, SyntheticPressure};
-use crate::film::{BearingGeometry, FilmProblem, Grid, Supply, SupplyFeature};
+use crate::film::{BearingGeometry, EdgeRelief, FilmProblem, Grid, Supply, SupplyFeature};
 use crate::oil::{database, FilmViscosity, Oil, ViscosityModel};
 use crate::surface::{effective_modulus_pa, AsperityModel, Contact, Roughness};
 use serde::{Deserialize, Serialize};
@@ -115,6 +115,14 @@ pub struct BearingSpec {
     /// housing together. Absent = rigid housing (the default).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub elastic_layer_mm: Option<f64>,
+    /// Edge relief of the shell bore: radial depth at each edge, µm (a parabolic profile over
+    /// `edge_relief_width_mm`, see [`crate::film::EdgeRelief`]). Given together with the width;
+    /// absent = a plain cylindrical bore (the default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub edge_relief_um: Option<f64>,
+    /// Axial width of the edge relief zone at each edge, mm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub edge_relief_width_mm: Option<f64>,
     /// Nodes of a compliance matrix condensed from an FE model of shell and housing: a CSV
     /// file with columns `theta_deg` (bearing frame) and `z_mm` (0 at the mid-plane), one row
     /// per node in the matrix's order, a tensor grid over the bore; relative to the study
@@ -698,6 +706,39 @@ impl Study {
                 "0.01 to 20 mm",
             )?;
         }
+        match (b.edge_relief_um, b.edge_relief_width_mm) {
+            (None, None) => {}
+            (Some(d), Some(w)) => {
+                self.check(
+                    "main_bearings.edge_relief_um",
+                    d,
+                    0.0,
+                    b.clearance_um.max(50.0),
+                    "0 µm to the clearance (or 50 µm)",
+                )?;
+                self.check(
+                    "main_bearings.edge_relief_width_mm",
+                    w,
+                    0.0,
+                    0.25 * b.width_mm,
+                    "0 mm to a quarter of the bearing width",
+                )?;
+            }
+            (Some(_), None) => {
+                return Err(self.invalid(
+                    "main_bearings.edge_relief_width_mm",
+                    "(missing)",
+                    "given with edge_relief_um",
+                ))
+            }
+            (None, Some(_)) => {
+                return Err(self.invalid(
+                    "main_bearings.edge_relief_um",
+                    "(missing)",
+                    "given with edge_relief_width_mm",
+                ))
+            }
+        }
         if !matches!(b.asperity_model.as_str(), "exact" | "paper_fit") {
             return Err(self.invalid(
                 "main_bearings.asperity_model",
@@ -1019,6 +1060,13 @@ impl Study {
                 radius_m: 0.5 * d,
                 length_m: w,
                 clearance_m: c,
+                edge_relief: match (b.edge_relief_um, b.edge_relief_width_mm) {
+                    (Some(depth), Some(width)) => EdgeRelief {
+                        depth_m: depth * 1e-6,
+                        width_m: width * 1e-3,
+                    },
+                    _ => EdgeRelief::NONE,
+                },
             },
             grid,
             supply: vec![Supply {
@@ -1164,6 +1212,56 @@ mod tests {
             e.contains("x.toml") && e.contains("main_bearings.elastic_layer_mm"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn edge_relief_reaches_the_films_and_needs_depth_and_width() {
+        let s = default_study();
+        let c = s.condition("1900rpm").unwrap();
+        let p = s.bearing_problem(1, c, &s.cases[0], &DesignOverrides::default(), s.grid());
+        assert!(!p.geometry.edge_relief.is_active());
+        let with = |keys: &str| {
+            DEFAULT_ENGINE_STUDY.replace("nu_shell = 0.33", &format!("nu_shell = 0.33\n{keys}"))
+        };
+        let s = Study::parse(
+            &with("edge_relief_um = 8.0\nedge_relief_width_mm = 4.0"),
+            Path::new("x.toml"),
+        )
+        .unwrap();
+        let c = s.condition("1900rpm").unwrap();
+        for bearing in [1, 7] {
+            let p = s.bearing_problem(
+                bearing,
+                c,
+                &s.cases[0],
+                &DesignOverrides::default(),
+                s.grid(),
+            );
+            assert_eq!(
+                p.geometry.edge_relief,
+                EdgeRelief {
+                    depth_m: 8e-6,
+                    width_m: 4e-3
+                }
+            );
+        }
+        for (keys, field) in [
+            ("edge_relief_um = 8.0", "main_bearings.edge_relief_width_mm"),
+            ("edge_relief_width_mm = 4.0", "main_bearings.edge_relief_um"),
+            (
+                "edge_relief_um = 8.0\nedge_relief_width_mm = 30.0",
+                "main_bearings.edge_relief_width_mm",
+            ),
+            (
+                "edge_relief_um = -1.0\nedge_relief_width_mm = 3.0",
+                "main_bearings.edge_relief_um",
+            ),
+        ] {
+            let e = Study::parse(&with(keys), Path::new("x.toml"))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("x.toml") && e.contains(field), "{keys}: {e}");
+        }
     }
 
     /// The shared FE compliance reaches every bearing, an override's own matrix its bearing

@@ -460,6 +460,12 @@ Plots (SVG, and PNG of the same name): `friction.svg` and `asperity_friction.svg
                 "Shells and housing deflect by the compliance matrix `{m}` (condensed from an FE model, the same for every main bearing; radial displacements under the hydrodynamic pressure only, bilinear between its nodes){}",
                 layer.map_or(String::new(), |t| format!(", plus a thin elastic layer of {t} mm"))
             ),
+        } + &match (
+            study.main_bearings.edge_relief_um,
+            study.main_bearings.edge_relief_width_mm,
+        ) {
+            (Some(d), Some(w)) => format!("; the bores have a parabolic edge relief, {d} µm deep over the last {w} mm of each edge (resolve it with axial cells narrower than {w} mm)"),
+            _ => "; the bores are plain cylinders (no edge relief)".to_string(),
         },
         crate::oil::DEFAULT_BARUS_LIMIT_PA * 1e-6
     );
