@@ -251,8 +251,11 @@ fn film_train_on(
 fn seven_films_carry_the_engine_with_loads_between_the_determinate_and_rigid_limits() {
     // The default engine at 1900 rpm on the flexible shaft and seven mixed-lubrication films.
     // 1. Force balance at every step of the last cycle: Σ film forces = Σ pin forces − shaft
-    //    inertia to the Newton tolerance (1e-5 of the largest pin force; asserted 2e-5 for the
-    //    sum over seven bearings).
+    //    inertia to the Newton tolerance. The step stops when every journal's force residual
+    //    is within 1e-5 of the largest pin force per component; the shaft's elastic forces
+    //    cancel in the sum, so the seven journals' residuals add up to at most 7·√2·1e-5 of
+    //    it in magnitude (measured: 1.0e-5 without and 3.2e-5 with the front relaxation of
+    //    session 19, which ends the steps at other points inside the tolerance).
     // 2. Loads: the films are about as stiff as the shaft, so each bearing's load lies between
     //    the two limits of support stiffness — the determinate split (supports soft against the
     //    shaft, as if hinged) and the continuous beam on rigid supports — apart from the film's
@@ -278,7 +281,10 @@ fn seven_films_carry_the_engine_with_loads_between_the_determinate_and_rigid_lim
         "film train: {} cycles, residual {:.1e}, {} Newton iterations in the last cycle, worst imbalance {worst:.2e} N of {peak_pin:.0} N, wall {:.1} s ({:.1} s in films)",
         r.cycles, r.periodicity_residual, r.newton_iterations, r.wall_s, r.support_wall_s
     );
-    assert!(worst <= 2e-5 * peak_pin, "imbalance {worst} N");
+    assert!(
+        worst <= 7.0 * 2f64.sqrt() * 1e-5 * peak_pin,
+        "imbalance {worst} N"
+    );
     let shaft = study.reduced_crankshaft().unwrap();
     let beam = study.crankshaft_geometry().to_beam().unwrap();
     for j in 0..7 {

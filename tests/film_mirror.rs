@@ -27,10 +27,16 @@ fn problem(g: Grid) -> FilmProblem {
     FilmProblem::representative_main_bearing(g)
 }
 
+/// Without the front relaxation of bordered steps: its Gauss–Seidel pass takes the cells in
+/// another order on the half grid than on the full one (and the full grid's mid-plane pair
+/// one at a time), so the two would take different paths to films that agree only to the
+/// step tolerances, not to round-off. tests/film_relax_fronts.rs compares it with the
+/// unrelaxed iteration.
 fn settings(mirror: bool) -> FilmSettings {
     FilmSettings {
         mirror_symmetry: mirror,
         tilt_sensitivities: false,
+        relax_fronts: false,
         ..FilmSettings::default()
     }
 }

@@ -14,6 +14,7 @@ use faer::{Conj, MatMut, Par, Spec};
 use std::f64::consts::PI;
 use std::sync::Arc;
 
+mod relax;
 mod step;
 pub use step::{FilmLinearization, StepOutcome, StepSettings};
 
@@ -55,6 +56,14 @@ pub struct FilmSettings {
     /// these grids, BENCHMARKS.md session 15); faer's partial-pivoting sparse LU when off,
     /// and whenever the band LU refuses a pivot.
     pub structured_lu: bool,
+    /// In a bordered time step (single bearing or crank train), relax the cells with a large
+    /// residual locally after the step predictor and after every Newton update, so that
+    /// cavitation fronts move as far as their local balances want instead of one cell per
+    /// iteration (src/film/solver/relax.rs). The same converged films to the step tolerances.
+    /// One bearing at 24 × 240 over a cycle: 14 % fewer factorizations at 1° steps, 27 % at 4°.
+    /// The crank train at 12 × 120, 4°: 32 % fewer Newton iterations and 21 % fewer
+    /// factorizations (BENCHMARKS.md session 19).
+    pub relax_fronts: bool,
 }
 
 impl Default for FilmSettings {
@@ -67,6 +76,7 @@ impl Default for FilmSettings {
             keep_fields: true,
             mirror_symmetry: true,
             strict_lu_reuse_in_transients: false,
+            relax_fronts: true,
             friction_and_flows: true,
             structured_lu: true,
         }
@@ -381,6 +391,9 @@ pub struct FilmSolver {
     /// A bordered time step is running: the stale LU is reused under the step's limits
     /// (`STEP_KRYLOV_MAX`, `STEP_MAX_FLIPS`).
     in_step: bool,
+    /// Newton updates of the running bordered step still followed by a front relaxation
+    /// (src/film/solver/relax.rs).
+    relax_updates_left: usize,
     has_warm_start: bool,
     /// du/ds of the last solve with sensitivities (column-major, 4 columns) and the state it
     /// belongs to: a first-order predictor for the next warm start.
@@ -831,6 +844,7 @@ impl FilmSolver {
             krylov_estimate: 1.0,
             flip_limit: MAX_FLIPS_FOR_REUSE,
             in_step: false,
+            relax_updates_left: 0,
             has_warm_start: false,
             tangent: vec![0.0; 4 * n],
             tangent_cols: 0,

@@ -148,6 +148,7 @@ impl FilmSolver {
             s.ey_m *= 0.98 * e_max / e0;
         }
         self.start_iterate(&s)?;
+        self.relax_after_predictor();
         let mut du = vec![0.0; 3 * n];
         let mut k_film = [[0.0; 2]; 2];
         let mut it = 0;
@@ -245,12 +246,16 @@ impl FilmSolver {
             };
             let (tx, ty) = (nx * scale_s, ny * scale_s);
             let (dx, dy) = (tx - s.ex_m, ty - s.ey_m);
+            let mut flips = 0;
             for cell in 0..n {
+                let old = self.u[cell];
                 self.u[cell] += damping * du[cell] + du[n + cell] * dx + du[2 * n + cell] * dy;
+                flips += usize::from((old >= 0.0) != (self.u[cell] >= 0.0));
             }
             s.ex_m = tx;
             s.ey_m = ty;
             self.update_geometry(&s)?;
+            self.relax_after_update(flips);
         }
     }
 
@@ -267,6 +272,7 @@ impl FilmSolver {
         }
         self.factorizations = 0;
         self.krylov_iterations = 0;
+        self.relax_updates_left = super::relax::UPDATES_RELAXED;
         Ok(())
     }
 
@@ -403,6 +409,7 @@ impl FilmSolver {
         self.leave_mirror();
         self.in_step = true;
         self.start_iterate(state)?;
+        self.relax_after_predictor();
         self.coupled_responses = false;
         self.coupled_stiffness = None;
         let n = self.u.len();
@@ -471,23 +478,25 @@ impl FilmSolver {
     ) -> Result<(), FilmError> {
         let n = self.u.len();
         let du = &self.coupled_du;
-        if ds == [0.0; 4] {
-            for (u, a) in self.u.iter_mut().zip(&du[..n]) {
-                *u += lambda * a;
-            }
-        } else {
-            for (cell, u) in self.u.iter_mut().enumerate() {
-                *u += lambda * du[cell]
+        let mut flips = 0;
+        for (cell, u) in self.u.iter_mut().enumerate() {
+            let old = *u;
+            *u += if ds == [0.0; 4] {
+                lambda * du[cell]
+            } else {
+                lambda * du[cell]
                     + du[n + cell] * ds[0]
                     + du[2 * n + cell] * ds[1]
                     + du[3 * n + cell] * ds[2]
-                    + du[4 * n + cell] * ds[3];
-            }
+                    + du[4 * n + cell] * ds[3]
+            };
+            flips += usize::from((old >= 0.0) != (*u >= 0.0));
         }
-        if ds == [0.0; 4] && self.compliance.is_none() {
-            return Ok(());
+        if ds != [0.0; 4] || self.compliance.is_some() {
+            self.update_geometry(state)?;
         }
-        self.update_geometry(state)
+        self.relax_after_update(flips);
+        Ok(())
     }
 
     /// Ends the step at the current iterate (state `state`, last linearized as `lin`): its

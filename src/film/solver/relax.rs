@@ -1,0 +1,251 @@
+//! Local relaxation of cavitation fronts between Newton iterations.
+//!
+//! Why: in the semismooth Newton iteration a reformation front (cavitated oil upstream,
+//! pressurised film downstream) that has to move upstream advances exactly one cell per
+//! iteration. A cavitated cell's linearized equation sees the pressure of its neighbour only
+//! through that neighbour's Poiseuille backflow, and the cell beyond it sees nothing until the
+//! next iteration. A time step that moves such a front by several cells then spends as many
+//! iterations (and factorizations) on it (BENCHMARKS.md session 19).
+//!
+//! With its neighbours held, one cell's residual is R(u) = A·p(u) + C·θ(u) − S. A (the
+//! cell's conductances) and C (its Couette outflow and storage) are positive, so R increases
+//! monotonically in u and has one root, in closed form on either branch. Solving the front
+//! cells with a large residual this way, and then their neighbours whose residual the change
+//! made large (a worklist, nonlinear Gauss–Seidel), carries a front as far as the local
+//! balances want in one pass. The following Newton iteration then starts from a better
+//! cavitation set. It is applied after the step predictor, and after Newton updates that
+//! changed some cell's branch. It changes the path of the iteration, not the converged film.
+//! Only for rigid shells: with an elastic one a cell's gap depends on its own pressure.
+//!
+//! Why not everywhere: Gauss–Seidel is a poor solver of the smooth part of the error, and
+//! relaxing cells inside a zone undoes the Newton update there (see [`FilmSolver::at_front`]).
+
+use super::{FilmSolver, KAPPA};
+use std::collections::VecDeque;
+
+/// Cells relaxed after a Newton update: residual above this fraction of the residual scale.
+/// Tuned with [`AFTER_PREDICTOR`] on one bearing (24 × 240, synthetic diagram, 1° and 4°
+/// steps), the crank train (12 × 120, 4°) and a load rotating at half the journal speed
+/// (8 × 64, 8°; the film collapses into the asperities). 1e-4 took more iterations.
+const AFTER_UPDATE: f64 = 1e-5;
+/// The same after the step predictor (extrapolated film), where the residual is large over
+/// every moving front. Factorizations per cycle (1° synthetic / 4° synthetic / half-speed
+/// load; no relaxation: 2380 / 1061 / 302), measured relaxing every cell with a large
+/// residual: 1652 / 655 / 357 with 1e-3, 1832 / 665 / 291 with 1e-2. Below 1e-2 the
+/// predictor's smooth error is relaxed too, and the collapsed film of the half-speed load then
+/// takes more iterations (BENCHMARKS.md session 19).
+const AFTER_PREDICTOR: f64 = 1e-2;
+
+/// Newton updates per bearing step that are followed by a relaxation. A front is carried
+/// early in the step. Later, once the forces balance, the crank train iterates the films in
+/// place, and relaxing there can set up a two-cycle with the Newton update. On 24 × 240 that
+/// sent 45 steps of a run to the nested fallback, against 4 without relaxation. Factorizations
+/// per cycle (one bearing 1° / 4°) and crank-train Newton iterations (12 × 120, 4°) for
+/// 1 / 2 / 3 / 5 / every update: 2110 / 2046 / 2040 / 2040 / 2040, 825 / 902 / 770 / 764 /
+/// 762, 886 / 788 / 758 / 750 / 750.
+pub(super) const UPDATES_RELAXED: usize = 3;
+
+impl FilmSolver {
+    /// [`Self::relax_fronts`] after the step predictor, when the settings ask for it.
+    pub(super) fn relax_after_predictor(&mut self) {
+        if self.settings.relax_fronts {
+            let n = self.u.len();
+            self.relax_fronts(AFTER_PREDICTOR, n);
+        }
+    }
+
+    /// [`Self::relax_fronts`] after a Newton update that changed the branch of `flips` cells,
+    /// for the first [`UPDATES_RELAXED`] updates of a step, when the settings ask for it. Not
+    /// once the cavitation set has settled: the iteration then converges quadratically, and a
+    /// relaxed cell that changed branch would cost the stale LU the next solve could have
+    /// reused.
+    pub(super) fn relax_after_update(&mut self, flips: usize) {
+        if self.settings.relax_fronts && flips > 0 && self.relax_updates_left > 0 {
+            self.relax_updates_left -= 1;
+            let n = self.u.len();
+            self.relax_fronts(AFTER_UPDATE, n);
+        }
+    }
+
+    /// Relaxes the cells whose residual exceeds `threshold` of the residual scale, and the
+    /// neighbours they disturb beyond it, at most `budget` local solves; returns how many
+    /// cells changed branch. Leaves `res` stale (the caller recomputes it).
+    pub(super) fn relax_fronts(&mut self, threshold: f64, budget: usize) -> usize {
+        if self.compliance.is_some() || self.fe.is_some() {
+            return 0;
+        }
+        let (_, scale) = self.residual();
+        let limit = threshold * scale;
+        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
+        let n = nz * nc;
+        let (beta, a0) = match &self.transient {
+            Some(tr) => (self.storage_coefficient(tr.dt_s), tr.a0()),
+            None => (0.0, 0.0),
+        };
+        let mut queued: Vec<bool> = (0..n)
+            .map(|c| !self.is_supply[c] && self.res[c].abs() > limit && self.at_front(c))
+            .collect();
+        let mut queue: VecDeque<usize> = (0..n).filter(|&c| queued[c]).collect();
+        let pp = |x: f64| x.max(0.0);
+        let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
+        let terms = |s: &Self, c: usize| s.local_balance(c, beta * a0);
+        let mut flips = 0;
+        let mut solves = 0;
+        while let Some(c) = queue.pop_front() {
+            queued[c] = false;
+            if solves >= budget {
+                break;
+            }
+            solves += 1;
+            let (a, cc, rhs) = terms(self, c);
+            if !(a > 0.0 && cc > 0.0) {
+                continue;
+            }
+            // The root of A·p(u) + C·θ(u) = S: pressurised when a full film cannot take what
+            // arrives, else cavitated with the fill that balances it.
+            let new = if rhs >= cc {
+                (rhs - cc) / a
+            } else {
+                (rhs / cc - 1.0) / KAPPA
+            };
+            let old = self.u[c];
+            if (old >= 0.0) != (new >= 0.0) {
+                flips += 1;
+            }
+            self.u[c] = new;
+            let (j, k) = (c / nz, c % nz);
+            let mut near = [
+                Some(((j + nc - 1) % nc) * nz + k),
+                Some(((j + 1) % nc) * nz + k),
+                None,
+                None,
+            ];
+            if k > 0 {
+                near[2] = Some(c - 1);
+            }
+            if k + 1 < nz {
+                near[3] = Some(c + 1);
+            }
+            for m in near.into_iter().flatten() {
+                if queued[m] || self.is_supply[m] || !self.at_front(m) {
+                    continue;
+                }
+                let (a, cc, rhs) = terms(self, m);
+                let r = a * pp(self.u[m]) + cc * th(self.u[m]) - rhs;
+                if r.abs() > limit {
+                    queue.push_back(m);
+                    queued[m] = true;
+                }
+            }
+        }
+        flips
+    }
+
+    /// True when a cell within two around the circumference or one across is on the other
+    /// branch than cell c (pressurised against cavitated): the cells a front passes through.
+    /// Cells inside a pressurised or a cavitated zone are left to the Newton iteration, whose
+    /// update a relaxation there would undo: relaxing every cell with a large residual stalled
+    /// a step of the default engine's MB6 (8 × 64, 8°, tests/engine_symmetry.rs) for 40
+    /// iterations. Two cells around rather than one: 2040 against 2108 factorizations over a
+    /// 1° cycle at 24 × 240 (2380 without relaxation, 1832 relaxing every cell).
+    fn at_front(&self, c: usize) -> bool {
+        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
+        let (j, k) = (c / nz, c % nz);
+        let side = self.u[c] >= 0.0;
+        let other = |m: usize| (self.u[m] >= 0.0) != side;
+        other(((j + nc - 1) % nc) * nz + k)
+            || other(((j + 1) % nc) * nz + k)
+            || (k > 0 && other(c - 1))
+            || (k + 1 < nz && other(c + 1))
+            || other(((j + nc - 2) % nc) * nz + k)
+            || other(((j + 2) % nc) * nz + k)
+    }
+
+    /// [A, C, S] of cell c's residual A·p(u_c) + C·θ(u_c) − S with its neighbours as they are
+    /// now (the terms of [`FilmSolver::residual`] that hold u_c, and the rest); `storage` is
+    /// the storage term's coefficient times its leading factor (0 outside a transient).
+    fn local_balance(&self, c: usize, storage: f64) -> (f64, f64, f64) {
+        let pp = |x: f64| x.max(0.0);
+        let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
+        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
+        let (j, k) = (c / nz, c % nz);
+        let b = ((j + nc - 1) % nc) * nz + k;
+        let d = ((j + 1) % nc) * nz + k;
+        let base = j * (nz + 1);
+        let (tz_lo, tz_hi) = (self.t_z[base + k], self.t_z[base + k + 1]);
+        let u = &self.u;
+        let a = self.t_th[c] + self.t_th[b] + tz_lo + tz_hi;
+        let cc = self.a_th[c] + storage * self.ht_cell[c];
+        let mut rhs = self.t_th[c] * pp(u[d]) + self.t_th[b] * pp(u[b]) + self.a_th[b] * th(u[b]);
+        if let Some(tr) = &self.transient {
+            if storage > 0.0 {
+                rhs += storage / tr.a0() * tr.history(c);
+            }
+        }
+        if k > 0 {
+            rhs += tz_lo * pp(u[c - 1]);
+        }
+        if k + 1 < nz {
+            rhs += tz_hi * pp(u[c + 1]);
+        }
+        (a, cc, rhs)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::film::{FilmProblem, FilmSettings, Grid, JournalState};
+
+    /// The local balance is the residual: at an arbitrary mix of pressurised and cavitated
+    /// cells in a transient step (storage and history included, mirror half grid), A·p + C·θ
+    /// − S of every cell equals `residual`'s entry to round-off.
+    #[test]
+    fn the_local_balance_of_a_cell_is_its_residual() {
+        let p = FilmProblem::representative_main_bearing(Grid {
+            n_axial: 8,
+            n_circ: 64,
+        });
+        let c = p.geometry.clearance_m;
+        let mut film = FilmSolver::with_problem(p, FilmSettings::default()).unwrap();
+        let s = JournalState::at(0.3 * c, -0.6 * c);
+        film.solve(&s).unwrap();
+        film.begin_transient(2e-4).unwrap();
+        let s1 = JournalState::at(0.35 * c, -0.62 * c);
+        film.solve(&s1).unwrap();
+        film.accept_step();
+        // A state the Newton iteration never sees: fronts in the wrong places.
+        for (i, u) in film.u.iter_mut().enumerate() {
+            *u += 0.3 * ((i as f64) * 0.37).sin() - 0.1;
+        }
+        film.impose_supply();
+        let (_, scale) = film.residual();
+        let tr = film.transient.as_ref().unwrap();
+        let storage = film.storage_coefficient(tr.dt_s) * tr.a0();
+        let pp = |x: f64| x.max(0.0);
+        let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
+        let (mut pressurised, mut cavitated) = (0, 0);
+        for cell in 0..film.u.len() {
+            if film.is_supply[cell] {
+                continue;
+            }
+            let (a, cc, rhs) = film.local_balance(cell, storage);
+            let u = film.u[cell];
+            let r = a * pp(u) + cc * th(u) - rhs;
+            assert!(
+                (r - film.res[cell]).abs() <= 1e-12 * scale,
+                "cell {cell}: {r} vs {}",
+                film.res[cell]
+            );
+            if u >= 0.0 {
+                pressurised += 1;
+            } else {
+                cavitated += 1;
+            }
+        }
+        assert!(
+            pressurised > 50 && cavitated > 50,
+            "{pressurised} {cavitated}"
+        );
+    }
+}
