@@ -8,9 +8,10 @@
 //! load) tolerances, but from different last iterates, so each step may end anywhere inside
 //! them, and the storage term carries such differences from step to step. A force error of
 //! 1e-6 of the peak load moves the peak pressure by a few times that near the load peak
-//! (measured: p_max differs by 9e-7 at 400° on 12 × 120): 1e-5. Under the load rotating at
-//! half the journal speed the film has collapsed to h ≈ σ, where the peak pressure moves
-//! 10–100 times faster with the journal than the force does (measured 7e-5 at 712°): 1e-3.
+//! (measured: 5e-7 on 12 × 120; 9e-7 in p_max with an earlier variant): 1e-5. Under the load
+//! rotating at half the journal speed the film has collapsed to h ≈ σ, where the peak
+//! pressure moves 10–100 times faster with the journal than the force does (measured 5e-5):
+//! 1e-3.
 
 use lubeopt::cycle::LoadDiagram;
 use lubeopt::film::*;
@@ -66,13 +67,14 @@ fn relaxed_fronts_give_the_same_cycles_with_fewer_factorizations() {
         eprintln!("{g:?} @{step}°: worst step difference {w:e}, factorizations {fa} vs {fb}");
         assert!(w < tolerance, "{g:?}: steps differ by {w:e}");
         // Each step's film residual is below 1e-8 of its scale, and so is its mass error; over
-        // a cycle they add up (measured: up to 8e-9 relaxed, 7e-10 not).
+        // a cycle they add up (measured: up to 4e-9; 1e-8 with an earlier variant that
+        // relaxed every cell).
         let (ma, mb) = (a.summary.mass_balance_error, b.summary.mass_balance_error);
         eprintln!("mass balance {ma:e} vs {mb:e}");
         assert!(ma < 1e-7 && mb < 1e-7, "mass balance {ma:e} vs {mb:e}");
         // Where fronts move (the synthetic diagram) that is the point (`most` 0.85: measured 23 %
-        // and 38 % fewer). The collapsed film has no fronts to move: no more than 10 % extra
-        // there (measured 4 % fewer).
+        // and 28 % fewer). The collapsed film has no fronts to move: no more than 10 % extra
+        // there (measured 7 % fewer).
         assert!(
             (fa as f64) < most * fb as f64,
             "{g:?}: {fa} factorizations relaxed, {fb} not"
