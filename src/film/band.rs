@@ -37,7 +37,7 @@ pub const PIVOT_FLOOR: f64 = 1e-12;
 pub enum BandRefusal {
     /// The pattern is not a ring of at least three columns of cells.
     Shape,
-    /// A pivot (cell index) fell below [`PIVOT_FLOOR`] of its column.
+    /// A pivot (cell index) fell below `PIVOT_FLOOR` (1e-12) of its column.
     SmallPivot(usize),
     /// The border's Schur complement is singular.
     SingularBorder,

@@ -1186,7 +1186,7 @@ impl FilmSolver {
     /// solve of this workspace.
     ///
     /// With an FE compliance the film is solved to a fixed point of its non-local gap field
-    /// ([`FeElastic`]) with Aitken's relaxation, to [`FE_TOLERANCE`] of the clearance. The
+    /// (`FeElastic`) with Aitken's relaxation, to `FE_TOLERANCE` (1e-6) of the clearance. The
     /// sensitivities are then those of the film with the local part only (a chord
     /// approximation for the callers' position Newton iterations, which stop on their force
     /// residuals).

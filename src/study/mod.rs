@@ -296,7 +296,7 @@ pub struct Condition {
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Study {
-    /// Study name (results go to results/<name>/).
+    /// Study name (results go to `results/<name>/`).
     pub name: String,
     /// Free text.
     #[serde(default)]
