@@ -67,9 +67,10 @@ impl FilmSolver {
         }
     }
 
-    /// Relaxes the cells whose residual exceeds `threshold` of the residual scale, and the
-    /// neighbours they disturb beyond it, at most `budget` local solves; returns how many
-    /// cells changed branch. Leaves `res` stale (the caller recomputes it).
+    /// Relaxes the front cells ([`Self::at_front`]) whose residual exceeds `threshold` of the
+    /// residual scale, and the front cells next to them that the change pushes beyond it, at
+    /// most `budget` local solves; returns how many cells changed branch. Leaves `res` stale
+    /// (the caller recomputes it).
     pub(super) fn relax_fronts(&mut self, threshold: f64, budget: usize) -> usize {
         if self.compliance.is_some() || self.fe.is_some() {
             return 0;
