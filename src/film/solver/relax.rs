@@ -20,7 +20,7 @@
 //! Why not everywhere: Gauss–Seidel is a poor solver of the smooth part of the error, and
 //! relaxing cells inside a zone undoes the Newton update there (see [`FilmSolver::at_front`]).
 
-use super::{FilmSolver, KAPPA};
+use super::{FilmSolver, JM, JP, KAPPA, KP, NONE};
 use std::collections::VecDeque;
 
 /// Cells relaxed after a Newton update: residual above this fraction of the residual scale.
@@ -114,20 +114,8 @@ impl FilmSolver {
                 flips += 1;
             }
             self.u[c] = new;
-            let (j, k) = (c / nz, c % nz);
-            let mut near = [
-                Some(((j + nc - 1) % nc) * nz + k),
-                Some(((j + 1) % nc) * nz + k),
-                None,
-                None,
-            ];
-            if k > 0 {
-                near[2] = Some(c - 1);
-            }
-            if k + 1 < nz {
-                near[3] = Some(c + 1);
-            }
-            for m in near.into_iter().flatten() {
+            let near = self.pattern.neighbours[c];
+            for m in near[JM..=KP].iter().copied().filter(|&m| m != NONE) {
                 if queued[m] || self.is_supply[m] || !self.at_front(m) {
                     continue;
                 }
@@ -150,16 +138,11 @@ impl FilmSolver {
     /// iterations. Two cells around rather than one: 2040 against 2108 factorizations over a
     /// 1° cycle at 24 × 240 (2380 without relaxation, 1832 relaxing every cell).
     fn at_front(&self, c: usize) -> bool {
-        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
-        let (j, k) = (c / nz, c % nz);
+        let nb = &self.pattern.neighbours;
         let side = self.u[c] >= 0.0;
-        let other = |m: usize| (self.u[m] >= 0.0) != side;
-        other(((j + nc - 1) % nc) * nz + k)
-            || other(((j + 1) % nc) * nz + k)
-            || (k > 0 && other(c - 1))
-            || (k + 1 < nz && other(c + 1))
-            || other(((j + nc - 2) % nc) * nz + k)
-            || other(((j + 2) % nc) * nz + k)
+        let other = |m: usize| m != NONE && (self.u[m] >= 0.0) != side;
+        let [_, jm, jp, km, kp] = nb[c];
+        other(jm) || other(jp) || other(km) || other(kp) || other(nb[jm][JM]) || other(nb[jp][JP])
     }
 
     /// [A, C, S] of cell c's residual A·p(u_c) + C·θ(u_c) − S with its neighbours as they are
@@ -168,10 +151,9 @@ impl FilmSolver {
     fn local_balance(&self, c: usize, storage: f64) -> (f64, f64, f64) {
         let pp = |x: f64| x.max(0.0);
         let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
-        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
+        let nz = self.nz;
         let (j, k) = (c / nz, c % nz);
-        let b = ((j + nc - 1) % nc) * nz + k;
-        let d = ((j + 1) % nc) * nz + k;
+        let [_, b, d, km, kp] = self.pattern.neighbours[c];
         let base = j * (nz + 1);
         let (tz_lo, tz_hi) = (self.t_z[base + k], self.t_z[base + k + 1]);
         let u = &self.u;
@@ -183,11 +165,11 @@ impl FilmSolver {
                 rhs += storage / tr.a0() * tr.history(c);
             }
         }
-        if k > 0 {
-            rhs += tz_lo * pp(u[c - 1]);
+        if km != NONE {
+            rhs += tz_lo * pp(u[km]);
         }
-        if k + 1 < nz {
-            rhs += tz_hi * pp(u[c + 1]);
+        if kp != NONE {
+            rhs += tz_hi * pp(u[kp]);
         }
         (a, cc, rhs)
     }
