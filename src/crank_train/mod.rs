@@ -571,9 +571,10 @@ impl Train<'_> {
         let mut damping = 1.0_f64;
         for it in 0..=BORDERED_MAX_ITERATIONS {
             let t = Instant::now();
+            // Residuals and loads first (cheap): the converged iterate needs no update.
             let lins: Result<Vec<FilmLinearization>, FilmError> = supports
                 .par_iter_mut()
-                .map(|s| s.bordered_linearize(BORDERED_FILM_TOLERANCE))
+                .map(|s| s.bordered_evaluate())
                 .collect();
             *wall += t.elapsed().as_secs_f64();
             spent += 1;
@@ -628,14 +629,23 @@ impl Train<'_> {
                 (2.0 * damping).min(1.0)
             };
             merits.push(merit);
+            let mut lins = lins;
+            let tol = |l: &FilmLinearization| l.film_tolerance.max(BORDERED_FILM_TOLERANCE);
             if norm <= 1.0 {
                 // The forces balance: the films converge where they are (their own Newton
                 // iterations, the gaps left as they are) before the balance is checked again.
+                // A film already within its tolerance stays as it is (no factorization).
                 let t = Instant::now();
                 let moved: Result<Vec<()>, FilmError> = supports
                     .par_iter_mut()
-                    .zip(states.par_iter())
-                    .map(|(s, st)| s.bordered_advance(1.0, [0.0; 4], st))
+                    .zip(lins.par_iter_mut().zip(states.par_iter()))
+                    .map(|(s, (l, st))| {
+                        if l.film_residual <= tol(l) {
+                            return Ok(());
+                        }
+                        s.bordered_linearize(l, BORDERED_FILM_TOLERANCE)?;
+                        s.bordered_advance(1.0, [0.0; 4], st)
+                    })
                     .collect();
                 *wall += t.elapsed().as_secs_f64();
                 if moved.is_err() {
@@ -646,7 +656,11 @@ impl Train<'_> {
             let t = Instant::now();
             let stiffness: Result<Vec<[[f64; 4]; 4]>, FilmError> = supports
                 .par_iter_mut()
-                .map(|s| s.bordered_stiffness())
+                .zip(lins.par_iter_mut())
+                .map(|(s, l)| {
+                    s.bordered_linearize(l, BORDERED_FILM_TOLERANCE)?;
+                    s.bordered_stiffness()
+                })
                 .collect();
             *wall += t.elapsed().as_secs_f64();
             let Ok(stiffness) = stiffness else {

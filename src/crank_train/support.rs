@@ -85,15 +85,26 @@ pub trait JournalSupport: Send {
     /// Bordered steps (optional; [`FilmLinearization`]): starts the current step's iterations
     /// at `state`. Returns whether the support takes them (the default does not: the train
     /// then calls [`Self::respond`] at every trial). Then, per iteration,
-    /// [`Self::bordered_linearize`] and [`Self::bordered_advance`]; at the end
+    /// [`Self::bordered_evaluate`], and where the iterate is to move [`Self::bordered_linearize`]
+    /// and [`Self::bordered_advance`]; at the end
     /// [`Self::bordered_finish`] (followed by [`Self::accept`]) or [`Self::bordered_abandon`].
     fn bordered_begin(&mut self, _state: &JournalState) -> bool {
         false
     }
 
-    /// The support's linearization at the current iterate, its own unknowns' update solved
-    /// for a residual tolerance `tolerance` (relative).
-    fn bordered_linearize(&mut self, _tolerance: f64) -> Result<FilmLinearization, FilmError> {
+    /// The support's residual and load at the current iterate (`load_change` zero).
+    fn bordered_evaluate(&mut self) -> Result<FilmLinearization, FilmError> {
+        Err(no_bordered_steps())
+    }
+
+    /// After [`Self::bordered_evaluate`] gave `lin`: the support's own unknowns' update,
+    /// solved for a residual tolerance `tolerance` (relative), and its load change into
+    /// `lin.load_change`.
+    fn bordered_linearize(
+        &mut self,
+        _lin: &mut FilmLinearization,
+        _tolerance: f64,
+    ) -> Result<(), FilmError> {
         Err(no_bordered_steps())
     }
 
@@ -237,8 +248,16 @@ impl JournalSupport for FilmSolver {
         self.coupled_step_begin(state).is_ok()
     }
 
-    fn bordered_linearize(&mut self, tolerance: f64) -> Result<FilmLinearization, FilmError> {
-        self.coupled_step_linearize(tolerance)
+    fn bordered_evaluate(&mut self) -> Result<FilmLinearization, FilmError> {
+        self.coupled_step_evaluate()
+    }
+
+    fn bordered_linearize(
+        &mut self,
+        lin: &mut FilmLinearization,
+        tolerance: f64,
+    ) -> Result<(), FilmError> {
+        self.coupled_step_linearize(lin, tolerance)
     }
 
     fn bordered_stiffness(&mut self) -> Result<[[f64; 4]; 4], FilmError> {

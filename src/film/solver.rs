@@ -407,6 +407,8 @@ pub struct FilmSolver {
     coupled_start: Option<(Option<JournalState>, bool)>,
     /// B of `coupled_du` was computed in this coupled step, and the stiffness it gave.
     coupled_responses: bool,
+    /// The current iterate of a coupled step has been evaluated (`res` is its residual).
+    coupled_evaluated: bool,
     coupled_stiffness: Option<[[f64; 4]; 4]>,
     /// A coarser film (half the cells each way) that provides cold starts.
     coarse: Option<Box<FilmSolver>>,
@@ -852,6 +854,7 @@ impl FilmSolver {
             coupled_du: Vec::new(),
             coupled_start: None,
             coupled_responses: false,
+            coupled_evaluated: false,
             coupled_stiffness: None,
             coarse: None,
             factorizations: 0,

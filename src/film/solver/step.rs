@@ -411,6 +411,7 @@ impl FilmSolver {
         self.start_iterate(state)?;
         self.relax_after_predictor();
         self.coupled_responses = false;
+        self.coupled_evaluated = false;
         self.coupled_stiffness = None;
         let n = self.u.len();
         self.coupled_du.clear();
@@ -418,14 +419,11 @@ impl FilmSolver {
         Ok(())
     }
 
-    /// Linearizes the film at the current iterate: its residual, load, and the film update
-    /// a = −J⁻¹R, solved for a film residual tolerance `film_tolerance` (relative; the
-    /// inexact-Newton tolerance follows from it) and kept for [`Self::coupled_step_advance`].
-    pub fn coupled_step_linearize(
-        &mut self,
-        film_tolerance: f64,
-    ) -> Result<FilmLinearization, FilmError> {
-        let n = self.u.len();
+    /// Evaluates the film at the current iterate: its residual and load, with `load_change`
+    /// zero until [`Self::coupled_step_linearize`]. Cheap (no factorization), so that the
+    /// train can test convergence before any film is linearized: the last iterate of a step
+    /// needs no update.
+    pub fn coupled_step_evaluate(&mut self) -> Result<FilmLinearization, FilmError> {
         let (rmax, scale) = self.residual();
         let rel = rmax / scale;
         if !rel.is_finite() {
@@ -434,7 +432,29 @@ impl FilmSolver {
                 residual: rel,
             });
         }
-        let load = self.total_load();
+        self.coupled_evaluated = true;
+        Ok(FilmLinearization {
+            film_residual: rel,
+            film_tolerance: self.settings.tolerance,
+            load: self.total_load(),
+            load_change: [0.0; 4],
+        })
+    }
+
+    /// Linearizes the film at the iterate `lin` evaluated ([`Self::coupled_step_evaluate`]):
+    /// the film update a = −J⁻¹R, solved for a film residual tolerance `film_tolerance`
+    /// (relative; the inexact-Newton tolerance follows from it) and kept for
+    /// [`Self::coupled_step_advance`], and its load change into `lin.load_change`.
+    pub fn coupled_step_linearize(
+        &mut self,
+        lin: &mut FilmLinearization,
+        film_tolerance: f64,
+    ) -> Result<(), FilmError> {
+        if !self.coupled_evaluated {
+            *lin = self.coupled_step_evaluate()?;
+        }
+        let n = self.u.len();
+        let rel = lin.film_residual;
         self.fill_jacobian();
         for cell in 0..n {
             self.rhs[cell] = -self.res[cell];
@@ -443,12 +463,8 @@ impl FilmSolver {
         self.linear_solve(1, SolveAccuracy::Relative(lin_tol))?;
         self.coupled_du[..n].copy_from_slice(&self.rhs[..n]);
         let (load_change, _) = self.load_linearization(&self.coupled_du, 0);
-        Ok(FilmLinearization {
-            film_residual: rel,
-            film_tolerance: self.settings.tolerance,
-            load,
-            load_change,
-        })
+        lin.load_change = load_change;
+        Ok(())
     }
 
     /// After [`Self::coupled_step_linearize`]: the film's responses B = −J⁻¹R_s to the journal
@@ -477,6 +493,7 @@ impl FilmSolver {
         state: &JournalState,
     ) -> Result<(), FilmError> {
         let n = self.u.len();
+        self.coupled_evaluated = false;
         let du = &self.coupled_du;
         let mut flips = 0;
         for (cell, u) in self.u.iter_mut().enumerate() {
@@ -512,6 +529,7 @@ impl FilmSolver {
     ) -> Result<FilmSolution, FilmError> {
         let n = self.u.len();
         self.in_step = false;
+        self.coupled_evaluated = false;
         self.coupled_start = None;
         self.has_warm_start = true;
         let mut solution = self.outputs(state, iterations, lin.film_residual)?;
@@ -534,6 +552,7 @@ impl FilmSolver {
     /// starts as the step's first would have.
     pub fn coupled_step_abandon(&mut self) {
         self.in_step = false;
+        self.coupled_evaluated = false;
         if let Some((tangent_state, fresh)) = self.coupled_start.take() {
             self.tangent_state = tangent_state;
             if let Some(tr) = self.transient.as_mut() {
@@ -600,11 +619,13 @@ mod tests {
         ];
         film.reset();
         film.coupled_step_begin(&s1).unwrap();
-        let mut lin = film.coupled_step_linearize(1e-10).unwrap();
+        let mut lin = film.coupled_step_evaluate().unwrap();
+        film.coupled_step_linearize(&mut lin, 1e-10).unwrap();
         let mut its = 0;
         while lin.film_residual > 1e-10 {
             film.coupled_step_advance(1.0, [0.0; 4], &s1).unwrap();
-            lin = film.coupled_step_linearize(1e-10).unwrap();
+            lin = film.coupled_step_evaluate().unwrap();
+            film.coupled_step_linearize(&mut lin, 1e-10).unwrap();
             its += 1;
             assert!(its < 30, "no convergence: {}", lin.film_residual);
         }
