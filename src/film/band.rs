@@ -243,10 +243,10 @@ impl BandLu {
             // SAFETY: the CPU has AVX2 (checked just above).
             unsafe { eliminate_avx2(parts) }
         } else {
-            eliminate(parts)
+            eliminate_sized(parts)
         };
         #[cfg(not(target_arch = "x86_64"))]
-        let eliminated = eliminate(parts);
+        let eliminated = eliminate_sized(parts);
         // Name the cell in the caller's numbering.
         eliminated.map_err(|e| match e {
             BandRefusal::SmallPivot(i) => BandRefusal::SmallPivot((i + shift) % n),
@@ -287,7 +287,7 @@ impl BandLu {
         #[cfg(not(target_arch = "x86_64"))]
         let done = false;
         if !done {
-            self.substitute(b, k);
+            self.substitute_sized(b, k);
         }
         for col in b.chunks_exact_mut(n) {
             col.rotate_right(self.shift);
@@ -297,11 +297,25 @@ impl BandLu {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn substitute_avx2(&self, b: &mut [f64], k: usize) {
-        self.substitute(b, k)
+        self.substitute_sized(b, k)
+    }
+
+    /// [`Self::substitute`] with n_axial fixed at compile time where the grids have it (as
+    /// [`eliminate_sized`]).
+    #[inline(always)]
+    fn substitute_sized(&self, b: &mut [f64], k: usize) {
+        match self.nz {
+            8 => self.substitute::<8>(b, k),
+            12 => self.substitute::<12>(b, k),
+            16 => self.substitute::<16>(b, k),
+            24 => self.substitute::<24>(b, k),
+            32 => self.substitute::<32>(b, k),
+            _ => self.substitute::<0>(b, k),
+        }
     }
 
     #[inline(always)]
-    fn substitute(&self, b: &mut [f64], k: usize) {
+    fn substitute<const N: usize>(&self, b: &mut [f64], k: usize) {
         let (nz, m) = (self.nz, self.m);
         let n = m + nz;
         let Some(corner) = &self.corner_lu else {
@@ -315,7 +329,7 @@ impl BandLu {
                 let len = nz.min(m - 1 - i);
                 let xi = x[i];
                 if xi != 0.0 {
-                    axpy(
+                    axpy_n::<N>(
                         &mut x[i + 1..i + 1 + len],
                         -xi,
                         &self.lower_t[i * nz..i * nz + len],
@@ -329,7 +343,7 @@ impl BandLu {
                 for x in b.chunks_exact_mut(n).take(k) {
                     let xi = x[i];
                     if xi != 0.0 {
-                        axpy(&mut x[i + 1..i + 1 + len], -xi, l);
+                        axpy_n::<N>(&mut x[i + 1..i + 1 + len], -xi, l);
                     }
                 }
             }
@@ -362,7 +376,7 @@ impl BandLu {
                 let xi = x[i] * self.inv_pivot[i];
                 x[i] = xi;
                 if xi != 0.0 {
-                    axpy(
+                    axpy_n::<N>(
                         &mut x[lo..i],
                         -xi,
                         &self.upper_t[i * nz + lo + nz - i..(i + 1) * nz],
@@ -379,7 +393,7 @@ impl BandLu {
                 let xi = x[i] * inv;
                 x[i] = xi;
                 if xi != 0.0 {
-                    axpy(&mut x[lo..i], -xi, u);
+                    axpy_n::<N>(&mut x[lo..i], -xi, u);
                 }
             }
         }
@@ -427,12 +441,27 @@ struct Parts<'a> {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn eliminate_avx2(p: Parts<'_>) -> Result<(), BandRefusal> {
-    eliminate(p)
+    eliminate_sized(p)
 }
 
-/// Right-looking elimination of the band part, updating the borders and the border block.
+/// [`eliminate`] with its vectors of length n_axial fixed at compile time for the grids in
+/// use (fully unrolled: no loop or remainder per axpy, half a factorization on 24 × 240).
 #[inline(always)]
-fn eliminate(p: Parts<'_>) -> Result<(), BandRefusal> {
+fn eliminate_sized(p: Parts<'_>) -> Result<(), BandRefusal> {
+    match p.nz {
+        8 => eliminate::<8>(p),
+        12 => eliminate::<12>(p),
+        16 => eliminate::<16>(p),
+        24 => eliminate::<24>(p),
+        32 => eliminate::<32>(p),
+        _ => eliminate::<0>(p),
+    }
+}
+
+/// Right-looking elimination of the band part, updating the borders and the border block;
+/// `N` is n_axial if the caller fixed it, else 0.
+#[inline(always)]
+fn eliminate<const N: usize>(p: Parts<'_>) -> Result<(), BandRefusal> {
     let Parts {
         nz,
         m,
@@ -488,7 +517,7 @@ fn eliminate(p: Parts<'_>) -> Result<(), BandRefusal> {
             if u != 0.0 {
                 let j = i + 1 + d;
                 let start = j * w + (i + 1) + nz - j;
-                axpy(&mut band[start..start + len], -u, &lcol[..len]);
+                axpy_n::<N>(&mut band[start..start + len], -u, &lcol[..len]);
             }
         }
         // Rows above `right_first` have no border entries, nor gain any.
@@ -496,7 +525,7 @@ fn eliminate(p: Parts<'_>) -> Result<(), BandRefusal> {
             for (d, &l) in lcol[..len].iter().enumerate() {
                 if l != 0.0 {
                     let ro = d * nz;
-                    axpy(&mut rtail[ro..ro + nz], -l, upper_right);
+                    axpy_n::<N>(&mut rtail[ro..ro + nz], -l, upper_right);
                 }
             }
         }
@@ -506,8 +535,8 @@ fn eliminate(p: Parts<'_>) -> Result<(), BandRefusal> {
                 let l = row[i] * inv;
                 row[i] = l;
                 if l != 0.0 {
-                    axpy(&mut row[i + 1..i + 1 + len], -l, &urow[..len]);
-                    axpy(&mut corner[a * nz..(a + 1) * nz], -l, upper_right);
+                    axpy_n::<N>(&mut row[i + 1..i + 1 + len], -l, &urow[..len]);
+                    axpy_n::<N>(&mut corner[a * nz..(a + 1) * nz], -l, upper_right);
                 }
             }
         }
@@ -517,6 +546,19 @@ fn eliminate(p: Parts<'_>) -> Result<(), BandRefusal> {
         right[i * nz..(i + 1) * nz].fill(0.0);
     }
     Ok(())
+}
+
+/// y += a·x, unrolled when both have length `N` (≠ 0); the same arithmetic either way.
+#[inline(always)]
+fn axpy_n<const N: usize>(y: &mut [f64], a: f64, x: &[f64]) {
+    if N != 0 && y.len() == N && x.len() == N {
+        let (y, x): (&mut [f64; N], &[f64; N]) = (y.try_into().unwrap(), x.try_into().unwrap());
+        for k in 0..N {
+            y[k] += a * x[k];
+        }
+    } else {
+        axpy(y, a, x);
+    }
 }
 
 /// y += a·x.
