@@ -1,6 +1,9 @@
 //! The crank train: the default engine at 1900 rpm (15W40, 25 MPa peak), the flexible
 //! crankshaft on seven films, one cycle (720° CA, including the 180° load ramp from centred
-//! journals) — the unit of `lubeopt run` with `load_model = "coupled"`.
+//! journals) — the unit of `lubeopt run` with `load_model = "coupled"` — and issue 4's figure,
+//! the whole run to a periodic cycle on 24 × 240 (start-up cycle on the coarse grid, then
+//! fine cycles until periodic: `lubeopt run studies/default-engine.toml --condition 1900rpm
+//! --load-model coupled`).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use lubeopt::crank_train::{run_crank_train, CrankTrainSettings};
@@ -20,7 +23,7 @@ fn crank_train(c: &mut Criterion) {
     let t = cond.oil_temperature_c + cond.temperature_rise_c;
     let mut g = c.benchmark_group("crank_train");
     g.sample_size(10);
-    for (name, grid, step) in [
+    for (name, grid, step, max_cycles) in [
         (
             "8x64_step8deg_one_cycle",
             Grid {
@@ -28,6 +31,7 @@ fn crank_train(c: &mut Criterion) {
                 n_circ: 64,
             },
             8.0,
+            1,
         ),
         (
             "12x120_step4deg_one_cycle",
@@ -36,12 +40,22 @@ fn crank_train(c: &mut Criterion) {
                 n_circ: 120,
             },
             4.0,
+            1,
+        ),
+        (
+            "24x240_step4deg_to_periodicity",
+            Grid {
+                n_axial: 24,
+                n_circ: 240,
+            },
+            4.0,
+            8,
         ),
     ] {
         let pattern = std::sync::Arc::new(FilmPattern::new(grid).unwrap());
         let settings = CrankTrainSettings {
             step_deg: step,
-            max_cycles: 1,
+            max_cycles,
             ..Default::default()
         };
         g.bench_function(name, |b| {

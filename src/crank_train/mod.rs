@@ -440,13 +440,13 @@ impl Train<'_> {
         wall: &mut f64,
     ) -> Result<Vec<FilmSolution>, StepFailure> {
         let states = self.states(qb);
-        let t = Instant::now();
-        let out: Vec<Result<FilmSolution, FilmError>> = supports
-            .par_iter_mut()
-            .zip(states.par_iter())
-            .map(|(s, st)| s.respond(st))
-            .collect();
-        *wall += t.elapsed().as_secs_f64();
+        let out: Vec<Result<FilmSolution, FilmError>> = timed(wall, || {
+            supports
+                .par_iter_mut()
+                .zip(states.par_iter())
+                .map(|(s, st)| s.respond(st))
+                .collect()
+        });
         out.into_iter()
             .enumerate()
             .map(|(j, r)| r.map_err(|e| StepFailure::Support(j, e)))
@@ -554,13 +554,13 @@ impl Train<'_> {
         let mut qb = guess.rows(0, nb).into_owned();
         self.clamp(supports, &mut qb);
         let mut states = self.states(&qb);
-        let t = Instant::now();
-        let began: Vec<bool> = supports
-            .par_iter_mut()
-            .zip(states.par_iter())
-            .map(|(s, st)| s.bordered_begin(st))
-            .collect();
-        *wall += t.elapsed().as_secs_f64();
+        let began: Vec<bool> = timed(wall, || {
+            supports
+                .par_iter_mut()
+                .zip(states.par_iter())
+                .map(|(s, st)| s.bordered_begin(st))
+                .collect()
+        });
         let abandon = |supports: &mut [S]| supports.iter_mut().for_each(|s| s.bordered_abandon());
         if !began.iter().all(|b| *b) {
             abandon(supports);
@@ -570,13 +570,13 @@ impl Train<'_> {
         let mut merits: Vec<f64> = Vec::with_capacity(BORDERED_MAX_ITERATIONS + 1);
         let mut damping = 1.0_f64;
         for it in 0..=BORDERED_MAX_ITERATIONS {
-            let t = Instant::now();
             // Residuals and loads first (cheap): the converged iterate needs no update.
-            let lins: Result<Vec<FilmLinearization>, FilmError> = supports
-                .par_iter_mut()
-                .map(|s| s.bordered_evaluate())
-                .collect();
-            *wall += t.elapsed().as_secs_f64();
+            let lins: Result<Vec<FilmLinearization>, FilmError> = timed(wall, || {
+                supports
+                    .par_iter_mut()
+                    .map(|s| s.bordered_evaluate())
+                    .collect()
+            });
             spent += 1;
             let Ok(lins) = lins else {
                 abandon(supports);
@@ -594,14 +594,14 @@ impl Train<'_> {
                 );
             }
             if it > 0 && norm <= 1.0 && films <= 1.0 {
-                let t = Instant::now();
-                let sols: Result<Vec<FilmSolution>, FilmError> = supports
-                    .par_iter_mut()
-                    .zip(states.par_iter())
-                    .zip(lins.par_iter())
-                    .map(|((s, st), l)| s.bordered_finish(st, l, it))
-                    .collect();
-                *wall += t.elapsed().as_secs_f64();
+                let sols: Result<Vec<FilmSolution>, FilmError> = timed(wall, || {
+                    supports
+                        .par_iter_mut()
+                        .zip(states.par_iter())
+                        .zip(lins.par_iter())
+                        .map(|((s, st), l)| s.bordered_finish(st, l, it))
+                        .collect()
+                });
                 let Ok(sols) = sols else {
                     abandon(supports);
                     return Err(spent);
@@ -635,34 +635,34 @@ impl Train<'_> {
                 // The forces balance: the films converge where they are (their own Newton
                 // iterations, the gaps left as they are) before the balance is checked again.
                 // A film already within its tolerance stays as it is (no factorization).
-                let t = Instant::now();
-                let moved: Result<Vec<()>, FilmError> = supports
-                    .par_iter_mut()
-                    .zip(lins.par_iter_mut().zip(states.par_iter()))
-                    .map(|(s, (l, st))| {
-                        if l.film_residual <= tol(l) {
-                            return Ok(());
-                        }
-                        s.bordered_linearize(l, BORDERED_FILM_TOLERANCE)?;
-                        s.bordered_advance(1.0, [0.0; 4], st)
-                    })
-                    .collect();
-                *wall += t.elapsed().as_secs_f64();
+                let moved: Result<Vec<()>, FilmError> = timed(wall, || {
+                    supports
+                        .par_iter_mut()
+                        .zip(lins.par_iter_mut().zip(states.par_iter()))
+                        .map(|(s, (l, st))| {
+                            if l.film_residual <= tol(l) {
+                                return Ok(());
+                            }
+                            s.bordered_linearize(l, BORDERED_FILM_TOLERANCE)?;
+                            s.bordered_advance(1.0, [0.0; 4], st)
+                        })
+                        .collect()
+                });
                 if moved.is_err() {
                     break;
                 }
                 continue;
             }
-            let t = Instant::now();
-            let stiffness: Result<Vec<[[f64; 4]; 4]>, FilmError> = supports
-                .par_iter_mut()
-                .zip(lins.par_iter_mut())
-                .map(|(s, l)| {
-                    s.bordered_linearize(l, BORDERED_FILM_TOLERANCE)?;
-                    s.bordered_stiffness()
-                })
-                .collect();
-            *wall += t.elapsed().as_secs_f64();
+            let stiffness: Result<Vec<[[f64; 4]; 4]>, FilmError> = timed(wall, || {
+                supports
+                    .par_iter_mut()
+                    .zip(lins.par_iter_mut())
+                    .map(|(s, l)| {
+                        s.bordered_linearize(l, BORDERED_FILM_TOLERANCE)?;
+                        s.bordered_stiffness()
+                    })
+                    .collect()
+            });
             let Ok(stiffness) = stiffness else {
                 break;
             };
@@ -688,21 +688,21 @@ impl Train<'_> {
             let mut trial = &qb + &dq * lambda;
             self.clamp(supports, &mut trial);
             let next = self.states(&trial);
-            let t = Instant::now();
-            let moved: Result<Vec<()>, FilmError> = supports
-                .par_iter_mut()
-                .zip(states.par_iter().zip(next.par_iter()))
-                .map(|(s, (a, b))| {
-                    let ds = [
-                        b.ex_m - a.ex_m,
-                        b.ey_m - a.ey_m,
-                        b.tilt_x - a.tilt_x,
-                        b.tilt_y - a.tilt_y,
-                    ];
-                    s.bordered_advance(damping, ds, b)
-                })
-                .collect();
-            *wall += t.elapsed().as_secs_f64();
+            let moved: Result<Vec<()>, FilmError> = timed(wall, || {
+                supports
+                    .par_iter_mut()
+                    .zip(states.par_iter().zip(next.par_iter()))
+                    .map(|(s, (a, b))| {
+                        let ds = [
+                            b.ex_m - a.ex_m,
+                            b.ey_m - a.ey_m,
+                            b.tilt_x - a.tilt_x,
+                            b.tilt_y - a.tilt_y,
+                        ];
+                        s.bordered_advance(damping, ds, b)
+                    })
+                    .collect()
+            });
             if moved.is_err() {
                 break;
             }
@@ -1246,6 +1246,14 @@ fn march<S: JournalSupport>(
         b.summary.wall_s = result.wall_s;
     }
     Ok(March { result, q, q_prev })
+}
+
+/// Runs `f`, adding its wall time to `wall` (the films' share of a run).
+fn timed<T>(wall: &mut f64, f: impl FnOnce() -> T) -> T {
+    let t = Instant::now();
+    let out = f();
+    *wall += t.elapsed().as_secs_f64();
+    out
 }
 
 /// The Newton start of a step: linear extrapolation of the last two levels (measured: fewer
