@@ -885,6 +885,18 @@ fn transient(a: &TransientArgs) -> Result<()> {
                 report.mass_balance_error
             );
             println!("  wall time, s              {:>12.2}", report.wall_s);
+            // The work of a step, for choosing grids and steps (BENCHMARKS.md).
+            let steps = res.steps.len().max(1) as f64;
+            println!(
+                "  last cycle: {} steps, per step {:.2} Newton iterations and {:.2} factorizations{}",
+                res.steps.len(),
+                res.summary.newton_iterations as f64 / steps,
+                res.summary.factorizations as f64 / steps,
+                match res.summary.fallback_steps {
+                    0 => String::new(),
+                    k => format!(", {k} steps by the nested position Newton"),
+                }
+            );
         }
     }
     if !res.periodic {

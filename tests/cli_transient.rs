@@ -86,6 +86,23 @@ fn transient_writes_results_and_prints_the_documented_summary() {
     // Header plus one row per 8° step of the last cycle.
     assert_eq!(steps.lines().count(), 1 + 90);
     assert!(v["mass_balance_error"].as_f64().unwrap() < 1e-6);
+    // The table states the work of the last cycle's steps: every step takes at least one
+    // Newton iteration (its first iterate is a new film); some reuse the last LU, so the
+    // factorizations per step may fall below one, but not to none.
+    let o = run(&diagram, &out, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let table = String::from_utf8_lossy(&o.stdout);
+    let line = table
+        .lines()
+        .find(|l| l.contains("last cycle: 90 steps, per step"))
+        .unwrap_or_else(|| panic!("no work line in\n{table}"));
+    let numbers: Vec<f64> = line
+        .split_whitespace()
+        .filter_map(|w| w.parse().ok())
+        .collect();
+    // [90, Newton iterations per step, factorizations per step]
+    assert_eq!(numbers.len(), 3, "{line}");
+    assert!(numbers[1] >= 1.0 && numbers[2] > 0.1, "{line}");
 }
 
 #[test]
