@@ -707,7 +707,17 @@ mod tests {
         // smallest ring (three columns of cells); without a fully cavitated column (the ring
         // cut at its end), with a cavitated sector (cut inside it, wherever it lies), and with
         // a feed groove across the width (the border, leaving a pure band).
-        for (nz, nc) in [(12, 240), (24, 240), (4, 64), (3, 3), (1, 7)] {
+        // Every n_axial with an unrolled kernel (8, 12, 16, 24, 32) and some without.
+        for (nz, nc) in [
+            (12, 240),
+            (24, 240),
+            (8, 64),
+            (16, 40),
+            (32, 12),
+            (4, 64),
+            (3, 3),
+            (1, 7),
+        ] {
             let pattern = FilmPattern::new(Grid {
                 n_axial: nz,
                 n_circ: nc,
