@@ -7,7 +7,10 @@
 //! complement on the border, and a dense LU with partial pivoting of that (nalgebra). It costs
 //! about 4·n_axial²·cells multiply-adds, all in contiguous loops of length n_axial, where faer's
 //! general sparse LU (COLAMD ordering, supernodal) spends most of its time in bookkeeping on
-//! this small, narrow matrix (BENCHMARKS.md, session 15).
+//! this small, narrow matrix (BENCHMARKS.md, session 15). The band is never held whole: the
+//! elimination loads each column when it first reaches it into a window of a few spans of
+//! n_axial + 1 columns, and only the factors are stored (BENCHMARKS.md, session 20: seven
+//! 24 × 240 films on two busy cores ran 9 % faster than with the whole 2.2 MB band each).
 //!
 //! No pivoting in the band: the generalised Jacobian of the film is column diagonally
 //! dominant (pressurised columns: Poiseuille conductances that sum to the diagonal, plus the
@@ -60,15 +63,21 @@ pub struct BandLu {
     /// First band row with an entry in a border column (the border columns fill from there;
     /// `m` when the border is a column of feed cells, which nothing depends on).
     right_first: usize,
-    /// Band part during the elimination (column-major, see above); each column is cleared
-    /// once final (its factors are copied into the substitution layouts).
-    band: Vec<f64>,
-    /// Band rows × border columns (m × nz, row-major) during the elimination: the upper
-    /// factor's border; each row is cleared once final, as the band's columns.
-    right: Vec<f64>,
-    /// `band` and `right` are all zero at their current sizes (a completed elimination leaves
-    /// them so): the next factorization skips their reset, 0.85 MB of writes on 12 × 240.
-    scratch_clean: bool,
+    /// The band columns the elimination is working on (stored as above, column c at
+    /// (c − base)·w for a base that moves on as the elimination does, WINDOW_SPANS·(nz + 1)
+    /// columns). A column is loaded from the matrix just before the elimination first reaches
+    /// it and left once its factors are copied out, so the band is never held whole: on
+    /// 24 × 240 it would be 2.2 MB, which with seven bearings and two cores busy leaves the
+    /// caches for memory on every pass.
+    window: Vec<f64>,
+    /// The same for the rows of the upper factor's border (band rows × border columns,
+    /// row-major, row r at (r − base)·nz).
+    right_window: Vec<f64>,
+    /// The matrix entries of the ring's ends, whose neighbours wrap: the first and last `nz`
+    /// band columns (`window` layout) and the same band rows of the border columns
+    /// (`right_window` layout), placed once per factorization and loaded from here.
+    edge_band: Vec<f64>,
+    edge_right: Vec<f64>,
     /// Border rows × band columns (nz × m, row-major): the lower factor's border.
     bottom: Vec<f64>,
     /// Reciprocal pivots of the band part.
@@ -138,11 +147,6 @@ impl BandLu {
         self.shift = shift;
         // Border rows are read from this column on; with a cut they are zero before it.
         let bottom_from = if cut.is_some() { m - nz } else { 0 };
-        if !(self.scratch_clean && self.band.len() == m * w && self.right.len() == m * nz) {
-            reset(&mut self.band, m * w);
-            reset(&mut self.right, m * nz);
-        }
-        self.scratch_clean = false;
         self.bottom.resize(nz * m, 0.0);
         for a in 0..nz {
             self.bottom[a * m + bottom_from..(a + 1) * m].fill(0.0);
@@ -150,49 +154,28 @@ impl BandLu {
         reset(&mut self.corner, nz * nz);
         reset(&mut self.inv_pivot, m);
         reset(&mut self.col_max, n);
+        reset(&mut self.edge_band, 2 * nz * w);
+        reset(&mut self.edge_right, 2 * nz * nz);
+        // (Every slot is written when its column is loaded.)
+        self.window.resize(WINDOW_SPANS * (nz + 1) * w, 0.0);
+        self.right_window.resize(WINDOW_SPANS * (nz + 1) * nz, 0.0);
         // Every entry of these that a substitution reads is written by the elimination.
         for v in [&mut self.lower_t, &mut self.upper_t, &mut self.right_t] {
             v.resize(m * nz, 0.0);
         }
         let mut bottom_first = m;
         let mut right_first = m;
-        // Interior band columns (new index c in nz..m−nz): every neighbour lies in the band at
-        // a fixed offset from the diagonal (the shift is a whole number of columns of cells),
-        // so the entries go straight to their places.
-        let offset = {
-            let mut o = [0usize; 5];
-            o[SELF] = nz;
-            o[JM] = 0;
-            o[JP] = 2 * nz;
-            o[KM] = nz - 1;
-            o[KP] = nz + 1;
-            o
-        };
-        for c in nz..m.saturating_sub(nz) {
+        // The ring's ends (band columns within nz of either end, and the border columns):
+        // their neighbours wrap. The interior columns come straight from the pattern when the
+        // elimination loads them ([`load_column`]).
+        for c in (0..nz).chain(m - nz..n) {
             let c0 = if c + shift >= n {
                 c + shift - n
             } else {
                 c + shift
             };
-            let (nb, slots) = (&pattern.neighbours[c0], &pattern.slots[c0]);
-            let mut cmax = 0.0f64;
-            for d in 0..5 {
-                if nb[d] == NONE {
-                    continue;
-                }
-                let v = values[slots[d]];
-                cmax = cmax.max(v.abs());
-                self.band[c * w + offset[d]] = v;
-            }
-            self.col_max[c] = cmax;
-        }
-        for c0 in 0..n {
-            // (c0 − shift) mod n without a division per entry: a sixth of a factorization.
+            // (c0 − shift) mod n without a division per entry.
             let wrap = |i: usize| if i >= shift { i - shift } else { i + n - shift };
-            let c = wrap(c0);
-            if c >= nz && c + nz < m {
-                continue;
-            }
             for d in 0..5 {
                 let r0 = pattern.neighbours[c0][d];
                 if r0 == NONE {
@@ -202,9 +185,9 @@ impl BandLu {
                 let v = values[pattern.slots[c0][d]];
                 self.col_max[c] = self.col_max[c].max(v.abs());
                 match (r < m, c < m) {
-                    (true, true) => self.band[c * w + r + nz - c] = v,
+                    (true, true) => self.edge_band[edge_index(c, nz, m) * w + r + nz - c] = v,
                     (true, false) => {
-                        self.right[r * nz + c - m] = v;
+                        self.edge_right[edge_index(r, nz, m) * nz + c - m] = v;
                         if v != 0.0 {
                             right_first = right_first.min(r);
                         }
@@ -231,11 +214,18 @@ impl BandLu {
             lower_t: &mut self.lower_t,
             upper_t: &mut self.upper_t,
             right_t: &mut self.right_t,
-            band: &mut self.band,
-            right: &mut self.right,
+            window: &mut self.window,
+            right_window: &mut self.right_window,
+            source: Source {
+                pattern,
+                values,
+                shift,
+                edge_band: &self.edge_band,
+                edge_right: &self.edge_right,
+            },
             bottom: &mut self.bottom,
             inv_pivot: &mut self.inv_pivot,
-            col_max: &self.col_max,
+            col_max: &mut self.col_max,
             corner: &mut self.corner,
         };
         #[cfg(target_arch = "x86_64")]
@@ -252,7 +242,6 @@ impl BandLu {
             BandRefusal::SmallPivot(i) => BandRefusal::SmallPivot((i + shift) % n),
             e => e,
         })?;
-        self.scratch_clean = true;
         let lu = DMatrix::from_row_slice(nz, nz, &self.corner).lu();
         if !lu.is_invertible() {
             return Err(BandRefusal::SingularBorder);
@@ -428,12 +417,88 @@ struct Parts<'a> {
     lower_t: &'a mut [f64],
     upper_t: &'a mut [f64],
     right_t: &'a mut [f64],
-    band: &'a mut [f64],
-    right: &'a mut [f64],
+    window: &'a mut [f64],
+    right_window: &'a mut [f64],
+    source: Source<'a>,
     bottom: &'a mut [f64],
     inv_pivot: &'a mut [f64],
-    col_max: &'a [f64],
+    col_max: &'a mut [f64],
     corner: &'a mut [f64],
+}
+
+/// Where the elimination loads the band's columns from: the matrix on its pattern, cut at
+/// `shift` (the interior), and the ends placed by [`BandLu::factorize`].
+struct Source<'a> {
+    pattern: &'a FilmPattern,
+    values: &'a [f64],
+    shift: usize,
+    edge_band: &'a [f64],
+    edge_right: &'a [f64],
+}
+
+/// Band columns (and border rows) the windows hold, in spans of nz + 1 (the columns one pivot
+/// touches): the live span moves to the front when the window is full, once every
+/// (WINDOW_SPANS − 1)·(nz + 1) pivots.
+const WINDOW_SPANS: usize = 4;
+
+/// Index among the ring's ends (`edge_band`, `edge_right`) of band column or row c.
+#[inline(always)]
+fn edge_index(c: usize, nz: usize, m: usize) -> usize {
+    if c < nz {
+        c
+    } else {
+        c + 2 * nz - m
+    }
+}
+
+/// Loads band column c and border row c into the windows' slot `slot`: the interior from the
+/// matrix (and its largest entry into `col_max`), the ends from their copies.
+#[inline(always)]
+fn load_column(
+    c: usize,
+    slot: usize,
+    (nz, m): (usize, usize),
+    src: &Source<'_>,
+    window: &mut [f64],
+    right_window: &mut [f64],
+    col_max: &mut [f64],
+) {
+    let w = 2 * nz + 1;
+    let col = &mut window[slot * w..(slot + 1) * w];
+    let row = &mut right_window[slot * nz..(slot + 1) * nz];
+    if c >= nz && c + nz < m {
+        col.fill(0.0);
+        row.fill(0.0);
+        let n = m + nz;
+        let c0 = if c + src.shift >= n {
+            c + src.shift - n
+        } else {
+            c + src.shift
+        };
+        // Every neighbour lies in the band at a fixed offset from the diagonal (the shift is
+        // a whole number of columns of cells).
+        let mut offset = [0usize; 5];
+        offset[SELF] = nz;
+        offset[JM] = 0;
+        offset[JP] = 2 * nz;
+        offset[KM] = nz - 1;
+        offset[KP] = nz + 1;
+        let (nb, sl) = (&src.pattern.neighbours[c0], &src.pattern.slots[c0]);
+        let mut cmax = 0.0f64;
+        for d in 0..5 {
+            if nb[d] == NONE {
+                continue;
+            }
+            let v = src.values[sl[d]];
+            cmax = cmax.max(v.abs());
+            col[offset[d]] = v;
+        }
+        col_max[c] = cmax;
+    } else {
+        let e = edge_index(c, nz, m);
+        col.copy_from_slice(&src.edge_band[e * w..(e + 1) * w]);
+        row.copy_from_slice(&src.edge_right[e * nz..(e + 1) * nz]);
+    }
 }
 
 /// The elimination with AVX2 enabled (plain multiplies and adds, no FMA: the same rounding as
@@ -470,18 +535,39 @@ fn eliminate<const N: usize>(p: Parts<'_>) -> Result<(), BandRefusal> {
         lower_t,
         upper_t,
         right_t,
-        band,
-        right,
+        window,
+        right_window,
+        source,
         bottom,
         inv_pivot,
         col_max,
         corner,
     } = p;
     let w = 2 * nz + 1;
+    let capacity = window.len() / w;
+    // Column (and border row) j lives at j − base of the windows.
+    let mut base = 0;
+    for c in 0..(nz + 1).min(m) {
+        load_column(c, c, (nz, m), &source, window, right_window, col_max);
+    }
     // Row i of U (right of the diagonal) and column i of L (below it), contiguous.
     let (mut urow, mut lcol) = (vec![0.0; nz], vec![0.0; nz]);
     for i in 0..m {
-        let piv = band[i * w + nz];
+        // Column i + nz is first touched by this pivot.
+        let c = i + nz;
+        if i > 0 && c < m {
+            if c - base >= capacity {
+                // Full: the live columns i..c move to the front.
+                window.copy_within((i - base) * w..(c - base) * w, 0);
+                right_window.copy_within((i - base) * nz..(c - base) * nz, 0);
+                base = i;
+            }
+            load_column(c, c - base, (nz, m), &source, window, right_window, col_max);
+        }
+        let band = &mut *window;
+        let right = &mut *right_window;
+        let iw = i - base;
+        let piv = band[iw * w + nz];
         // (A NaN pivot is refused too.)
         if piv.abs().partial_cmp(&(PIVOT_FLOOR * col_max[i])) != Some(std::cmp::Ordering::Greater) {
             return Err(BandRefusal::SmallPivot(i));
@@ -491,7 +577,7 @@ fn eliminate<const N: usize>(p: Parts<'_>) -> Result<(), BandRefusal> {
         let last = (i + nz).min(m - 1);
         let len = last - i;
         // Column i below the diagonal: the multipliers (contiguous in column-major storage).
-        let col = &mut band[i * w + nz + 1..i * w + nz + 1 + len];
+        let col = &mut band[iw * w + nz + 1..iw * w + nz + 1 + len];
         for (x, l) in col.iter_mut().zip(lcol.iter_mut()) {
             *x *= inv;
             *l = *x;
@@ -500,12 +586,12 @@ fn eliminate<const N: usize>(p: Parts<'_>) -> Result<(), BandRefusal> {
         // Row i right of the diagonal: U(i, i+1+d) sits in column i+1+d, d+1 above its
         // diagonal. Final now: copy it into the substitution layouts.
         for d in 0..len {
-            let u = band[(i + 1 + d) * w + nz - 1 - d];
+            let u = band[(iw + 1 + d) * w + nz - 1 - d];
             urow[d] = u;
             upper_t[(i + 1 + d) * nz + nz - 1 - d] = u;
         }
-        let (rhead, rtail) = right.split_at_mut((i + 1) * nz);
-        let upper_right = &rhead[i * nz..];
+        let (rhead, rtail) = right.split_at_mut((iw + 1) * nz);
+        let upper_right = &rhead[iw * nz..];
         for (b, &u) in upper_right.iter().enumerate() {
             right_t[b * m + i] = u;
         }
@@ -515,8 +601,7 @@ fn eliminate<const N: usize>(p: Parts<'_>) -> Result<(), BandRefusal> {
         // U(i, j) skips the column (whole cavitated regions, predictably).
         for (d, &u) in urow[..len].iter().enumerate() {
             if u != 0.0 {
-                let j = i + 1 + d;
-                let start = j * w + (i + 1) + nz - j;
+                let start = (iw + 1 + d) * w + nz - d;
                 axpy_n::<N>(&mut band[start..start + len], -u, &lcol[..len]);
             }
         }
@@ -540,10 +625,6 @@ fn eliminate<const N: usize>(p: Parts<'_>) -> Result<(), BandRefusal> {
                 }
             }
         }
-        // Column i of the band and row i of the border are final and copied: clear them
-        // (in cache now) for the next factorization.
-        band[i * w..(i + 1) * w].fill(0.0);
-        right[i * nz..(i + 1) * nz].fill(0.0);
     }
     Ok(())
 }
@@ -731,8 +812,8 @@ mod tests {
                 (0..0, Some(nc / 3)),
                 (nc / 2..nc / 2 + 2, Some(nc - 1)),
             ];
-            // One workspace for all cases: each factorization starts from the scratch the last
-            // one cleared.
+            // One workspace for all cases: each factorization reuses the windows the last one
+            // left (every slot is written when its column is loaded).
             let mut lu = BandLu::default();
             for (cavitated, groove) in cases {
                 let v = film_like(&pattern, (nz * 1000 + nc) as u64, cavitated.clone(), groove);
@@ -786,7 +867,7 @@ mod tests {
         let mut x = vec![1.0; 64];
         lu.solve_in_place(&mut x);
         assert!(x.iter().all(|&v| v == 1.0));
-        // The next one starts from a clean scratch again (the refusal left it half used).
+        // The next one is not disturbed by the windows the refusal left half used.
         let good = film_like(&pattern, 3, 0..0, None);
         lu.factorize(&pattern, &good).unwrap();
         let mut fresh = BandLu::default();
