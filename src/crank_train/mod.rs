@@ -569,6 +569,9 @@ impl Train<'_> {
         let mut spent = 0;
         let mut merits: Vec<f64> = Vec::with_capacity(BORDERED_MAX_ITERATIONS + 1);
         let mut damping = 1.0_f64;
+        // A film's residual in units of its tolerance (≤ 1: converged).
+        let film_error =
+            |l: &FilmLinearization| l.film_residual / l.film_tolerance.max(BORDERED_FILM_TOLERANCE);
         for it in 0..=BORDERED_MAX_ITERATIONS {
             // Residuals and loads first (cheap): the converged iterate needs no update.
             let lins: Result<Vec<FilmLinearization>, FilmError> = timed(wall, || {
@@ -578,16 +581,13 @@ impl Train<'_> {
                     .collect()
             });
             spent += 1;
-            let Ok(lins) = lins else {
+            let Ok(mut lins) = lins else {
                 abandon(supports);
                 return Err(spent);
             };
             let loads: Vec<[f64; 4]> = lins.iter().map(|l| l.load).collect();
             let (r, norm, _) = self.residual_of_loads(sys, &h, &qb, &loads);
-            let films = lins
-                .iter()
-                .map(|l| l.film_residual / l.film_tolerance.max(BORDERED_FILM_TOLERANCE))
-                .fold(0.0, f64::max);
+            let films = lins.iter().map(film_error).fold(0.0, f64::max);
             if crate::film::tracing() {
                 eprintln!(
                     "crank train {crank_deg:.1}°: bordered {it}, force {norm:.3e}, film {films:.3e} of the tolerances"
@@ -629,8 +629,6 @@ impl Train<'_> {
                 (2.0 * damping).min(1.0)
             };
             merits.push(merit);
-            let mut lins = lins;
-            let tol = |l: &FilmLinearization| l.film_tolerance.max(BORDERED_FILM_TOLERANCE);
             if norm <= 1.0 {
                 // The forces balance: the films converge where they are (their own Newton
                 // iterations, the gaps left as they are) before the balance is checked again.
@@ -640,7 +638,7 @@ impl Train<'_> {
                         .par_iter_mut()
                         .zip(lins.par_iter_mut().zip(states.par_iter()))
                         .map(|(s, (l, st))| {
-                            if l.film_residual <= tol(l) {
+                            if film_error(l) <= 1.0 {
                                 return Ok(());
                             }
                             s.bordered_linearize(l, BORDERED_FILM_TOLERANCE)?;

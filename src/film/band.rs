@@ -510,7 +510,8 @@ unsafe fn eliminate_avx2(p: Parts<'_>) -> Result<(), BandRefusal> {
 }
 
 /// [`eliminate`] with its vectors of length n_axial fixed at compile time for the grids in
-/// use (fully unrolled: no loop or remainder per axpy, half a factorization on 24 × 240).
+/// use (fully unrolled: no loop or remainder per axpy; 22 % fewer instructions on 24 × 240,
+/// BENCHMARKS.md session 20).
 #[inline(always)]
 fn eliminate_sized(p: Parts<'_>) -> Result<(), BandRefusal> {
     match p.nz {
