@@ -281,9 +281,11 @@ fn elastic_transient_step_conserves_mass() {
 #[test]
 fn edge_pressure_of_a_tilted_journal_converges_with_the_grid_when_elastic() {
     // Tilt 2e-4 with the +z edge near contact. Measured (this test's printout): rigid p_max
-    // 2558 / 2344 / 1787 MPa on 8×64 / 12×120 / 24×240 (a near-singular edge peak that the
-    // grid keeps resolving differently); elastic 80.1 / 78.5 / 80.7 MPa. Require the elastic
-    // spread within 5 % and the rigid one beyond 20 %.
+    // 2030 / 1801 / 1632 MPa on 8×64 / 12×120 / 24×240 (a near-singular edge peak that the
+    // grid keeps resolving differently); elastic 78.1 / 77.0 / 80.3 MPa. Require the elastic
+    // spread within 5 % and the rigid one beyond 10 %. (Before the edge faces took their gap
+    // half-way to the edge, the rigid peak was 2558 / 2344 / 1787 MPa.) The rigid h_min at
+    // this fixed state is the gap at the edge, 0.67089 µm on every grid.
     let st = tilted();
     let mut spread = Vec::new();
     let mut h_min = Vec::new();
@@ -309,9 +311,9 @@ fn edge_pressure_of_a_tilted_journal_converges_with_the_grid_when_elastic() {
             .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
         spread.push((hi - lo) / hi);
     }
-    assert!(spread[0] > 0.2, "rigid spread {}", spread[0]);
+    assert!(spread[0] > 0.1, "rigid spread {}", spread[0]);
     assert!(spread[1] < 0.05, "elastic spread {}", spread[1]);
-    // Under the edge load the receding shell protects the film (24×240: 0.84 → 1.58 µm).
+    // Under the edge load the receding shell protects the film (24×240: 0.67 → 1.36 µm).
     assert!(
         h_min[1] > 1.5 * h_min[0],
         "h_min rigid {} elastic {}",

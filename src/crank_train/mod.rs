@@ -44,17 +44,19 @@
 //! # Limits
 //!
 //! - Rigid shells: a tilted journal loads a bearing edge, and without elastic deformation the
-//!   edge pressure is not grid-converged (measured at 1900 rpm: 520 MPa on 8 × 64, 870 MPa on
-//!   12 × 120) and the edge film pessimistic. `[main_bearings] elastic_layer_mm` gives the
-//!   films an elastic shell (thin-layer compliance, [`crate::elastic`]); on one tilted film
-//!   (tilt 2e-4, edge near contact) that brings p_max from 2558 / 2344 / 1787 MPa (rigid) to
-//!   80.1 / 78.5 / 80.7 MPa on 8 × 64 / 12 × 120 / 24 × 240 (tests/film_elastic.rs). In the
-//!   coupled cycle at 1900 rpm a 1 mm layer gives 241 / 266 / 273 MPa and h_min 0.78 / 0.53 /
-//!   0.19 µm on 8 × 64 at 8° / 12 × 120 / 24 × 240 at 4° (rigid: 554 / 870 / 1604 MPa, 0.94 /
-//!   0.57 / 0.19 µm): the pressure converges, the edge film does not (the thinnest film of a
-//!   shell without edge relief is at the very edge, which finer axial cells approach); a 3 mm
-//!   layer 179 MPa and 0.21 µm on 12 × 120. (That case stalled while the supports kept the journal
-//!   inside the rigid clearance circle: an elastic shell recedes, and the journal now may
+//!   edge pressure is not grid-converged (measured at 1900 rpm: 607 / 933 / 1705 MPa on 8 × 64
+//!   / 12 × 120 / 24 × 240, 4°), while the edge film and the friction are: MB1's cycle min
+//!   h_min is −0.08 / −0.10 / −0.14 µm. (Until the films integrated the asperity load over
+//!   each cell's width and took h_min at the edges, it was 0.92 / 0.58 / 0.19 µm: the cell
+//!   centres approached the edge as the grid was refined, BENCHMARKS.md, session 21.)
+//!   `[main_bearings] elastic_layer_mm` gives the films an elastic shell (thin-layer
+//!   compliance, [`crate::elastic`]); on one tilted film (tilt 2e-4, edge near contact) that
+//!   brings p_max from 2030 / 1801 / 1632 MPa (rigid) to 78 / 77 / 80 MPa on 8 × 64 / 12 × 120
+//!   / 24 × 240 (tests/film_elastic.rs). In the coupled cycle at 1900 rpm a 1 mm layer gives
+//!   232 / 254 / 273 MPa and MB1's h_min −0.01 / 0.00 / −0.06 µm on 8 × 64 at 8° / 12 × 120 /
+//!   24 × 240 at 4°: both converge, and the end bearings still run into their edges. (A 3 mm
+//!   layer once stalled while the supports kept the journal inside the rigid clearance
+//!   circle: an elastic shell recedes, and the journal now may
 //!   follow it, [`JournalSupport::admissible`].) A compliance matrix condensed from an FE
 //!   model of the housing works the same way (`[main_bearings] fe_compliance_*`).
 //! - The first cycle is a start-up (loads ramped from zero), by default run on coarser

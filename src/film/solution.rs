@@ -33,11 +33,14 @@ pub struct FilmSolution {
     pub hydraulic_power_w: f64,
     /// Asperity friction power, W.
     pub asperity_power_w: f64,
-    /// Minimum nominal film thickness over the cells, m.
+    /// Minimum nominal film thickness over the bearing surface, m: over the cell centres and
+    /// the bearing edges (a tilted journal's film is thinnest at an edge, half a cell beyond
+    /// the edge cells), refined between columns in θ by the parabola through three (the
+    /// shell's deformation taken as its cell's).
     pub h_min_m: f64,
     /// Angle θ of the minimum film (bearing frame), rad.
     pub h_min_theta_rad: f64,
-    /// Axial position of the minimum film, m.
+    /// Axial position of the minimum film, m (± half the width at an edge).
     pub h_min_z_m: f64,
     /// Peak oil-film pressure (gauge above cavitation), Pa.
     pub p_max_pa: f64,

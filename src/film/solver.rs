@@ -14,8 +14,10 @@ use faer::{Conj, MatMut, Par, Spec};
 use std::f64::consts::PI;
 use std::sync::Arc;
 
+mod asperity;
 mod relax;
 mod step;
+use asperity::CellAsperity;
 pub use step::{FilmLinearization, StepOutcome, StepSettings};
 
 /// Settings of the film solver, with defaults.
@@ -311,18 +313,20 @@ pub struct FilmSolver {
     sin_f: Vec<f64>,
     /// Per θ-face: Δθ over the distance its Poiseuille flux spans (1, or more at a groove edge).
     th_face_factor: Vec<f64>,
+    /// Axial position of each cell centre, m.
     z_c: Vec<f64>,
+    /// Axial position, m, at which each axial face's conductance takes the gap (the face, or
+    /// half-way to a groove's or the bearing's edge; see [`FilmSolver::build`]).
     z_f: Vec<f64>,
     /// Per axial face: Δz over the distance its Poiseuille flux spans (1, or more at a groove
     /// edge).
     z_face_factor: Vec<f64>,
     // per-position coefficients (dimensionless)
     h_cell: Vec<f64>,
-    /// Asperity contact pressure (Pa) and its derivative in h (Pa/m) per cell at `h_cell`,
-    /// evaluated once per geometry update (the force, its linearization and the outputs all
-    /// use them).
-    pa_cell: Vec<f64>,
-    dpa_cell: Vec<f64>,
+    /// Asperity contact load per cell, averaged over the cell's width at the current gap
+    /// ([`asperity::CellAsperity`]), evaluated once per geometry update (the force, its
+    /// linearization and the outputs all use it).
+    asperity: Vec<CellAsperity>,
     /// Expected gap h_T/c per cell and its derivative per metre (transient term).
     ht_cell: Vec<f64>,
     dht_cell: Vec<f64>,
@@ -719,11 +723,28 @@ impl FilmSolver {
         let z_c: Vec<f64> = (0..nz)
             .map(|k| -0.5 * g.length_m + (k as f64 + 0.5) * dz)
             .collect();
-        // Axial faces: at the face, except next to a circumferential groove (`groove_edge_rows`;
-        // the half grid's faces are the full grid's first nz + 1).
+        // Axial faces: the gap of a face's conductance is taken at the face, except next to a
+        // circumferential groove (`groove_edge_rows`; the half grid's faces are the full
+        // grid's first nz + 1) and at the bearing's edges. The flux of an edge face spans
+        // the half cell from the edge cell's centre to the edge, where the pressure is
+        // ambient, so its gap is taken half-way along that span (as at a groove's edge).
+        // At the edge itself, the conductance of a tilted journal's film, which closes
+        // across that half cell, was first order in the cell width (BENCHMARKS.md,
+        // session 21).
         let edge_rows = problem.groove_edge_rows();
+        let n_axial_full = problem.grid.n_axial;
         let z_f = (0..=nz)
-            .map(|k| edge_rows[k].map_or(-0.5 * g.length_m + k as f64 * dz, |e| e.0))
+            .map(|k| {
+                let at_face = -0.5 * g.length_m + k as f64 * dz;
+                let z = if k == 0 {
+                    at_face + 0.25 * dz
+                } else if k == n_axial_full {
+                    at_face - 0.25 * dz
+                } else {
+                    at_face
+                };
+                edge_rows[k].map_or(z, |e| e.0)
+            })
             .collect();
         let z_face_factor = (0..=nz)
             .map(|k| edge_rows[k].map_or(1.0, |e| e.1))
@@ -800,8 +821,7 @@ impl FilmSolver {
             z_f,
             z_face_factor,
             h_cell: vec![0.0; n],
-            pa_cell: vec![0.0; n],
-            dpa_cell: vec![0.0; n],
+            asperity: vec![CellAsperity::default(); n],
             ht_cell: vec![0.0; n],
             dht_cell: vec![0.0; n],
             transient: None,
@@ -1318,7 +1338,6 @@ impl FilmSolver {
     fn update_geometry(&mut self, st: &JournalState) -> Result<(), FilmError> {
         let _t = Trace::new("geometry", self.u.len());
         let g = self.problem.geometry;
-        let c = g.clearance_m;
         let (nz, nc) = (self.nz, self.problem.grid.n_circ);
         let sigma = self.surface.sigma_m();
         let omega = self.problem.speed_rad_s;
@@ -1345,10 +1364,7 @@ impl FilmSolver {
         };
         // The shell's edge relief opens the gap by a profile of z alone.
         let relief = g.edge_relief;
-        let gap = |cos: f64, sin: f64, z: f64| {
-            c - (st.ex_m + st.tilt_x * z) * cos - (st.ey_m + st.tilt_y * z) * sin
-                + relief.gap_m(z, g.length_m)
-        };
+        let gap = |cos: f64, sin: f64, z: f64| nominal_gap(&g, st, (cos, sin), z);
         // Every array this loop reads or writes, borrowed once (the loop is a fifth of a
         // transient step's time; through `self` each access reloads pointers and lengths).
         let contact = &self.problem.contact;
@@ -1357,7 +1373,9 @@ impl FilmSolver {
         let (th_face_factor, z_face_factor) = (&self.th_face_factor, &self.z_face_factor);
         let mirror_face = self.mirror_face;
         let h_cell = &mut self.h_cell[..];
-        let (pa_cell, dpa_cell) = (&mut self.pa_cell[..], &mut self.dpa_cell[..]);
+        let asperity = &mut self.asperity[..];
+        // Axial width of a cell (uniform; groove edge rows move faces, not cells).
+        let dz_cell = g.length_m / self.problem.grid.n_axial as f64;
         let (ht_cell, dht_cell) = (&mut self.ht_cell[..], &mut self.dht_cell[..]);
         let (t_th, a_th) = (&mut self.t_th[..], &mut self.a_th[..]);
         let (dt_th, da_th) = (&mut self.dt_th[..], &mut self.da_th[..]);
@@ -1368,7 +1386,7 @@ impl FilmSolver {
         if st.tilt_x == 0.0 && st.tilt_y == 0.0 && delta.is_none() && !relief.is_active() {
             for j in 0..nc {
                 let h = gap(cos_c[j], sin_c[j], 0.0);
-                let (pa, dpa) = contact.pressure_and_derivative(h, sigma);
+                let pa = CellAsperity::uniform(contact, h, sigma);
                 let (ht, dht) = table.expected_gap(h);
                 let (kz, dkz) = table.axial_face(h);
                 let (kx, dkx, hc, dhc) = table.theta_face(gap(cos_f[j], sin_f[j], 0.0));
@@ -1376,8 +1394,7 @@ impl FilmSolver {
                 let t_scale = th_face_factor[j] * d_zeta / d_theta;
                 let cells = j * nz..(j + 1) * nz;
                 h_cell[cells.clone()].fill(h);
-                pa_cell[cells.clone()].fill(pa);
-                dpa_cell[cells.clone()].fill(dpa);
+                asperity[cells.clone()].fill(pa);
                 ht_cell[cells.clone()].fill(ht);
                 dht_cell[cells.clone()].fill(dht);
                 t_th[cells.clone()].fill(kx * t_scale);
@@ -1412,9 +1429,14 @@ impl FilmSolver {
                 let dcell = delta.map_or(0.0, |d| d[idx]);
                 let h = gap(cc, sc, z) + dcell;
                 h_cell[idx] = h;
-                let (pa, dpa) = contact.pressure_and_derivative(h, sigma);
-                pa_cell[idx] = pa;
-                dpa_cell[idx] = dpa;
+                // The gap across the cell's width at this angle: the tilt and the relief
+                // vary it, the shell's deformation is one value per cell.
+                asperity[idx] = CellAsperity::over_width(
+                    contact,
+                    sigma,
+                    |zq| gap(cc, sc, zq) + dcell,
+                    (z, dz_cell, h),
+                );
                 (ht_cell[idx], dht_cell[idx]) = table.expected_gap(h);
                 h_min = h_min.min(h);
                 // θ-face j+½: deformation interpolated from the two cells.
@@ -2032,9 +2054,58 @@ impl FilmSolver {
     }
 
     /// The solution's outputs at the current film; friction, flows and fields when `full`.
+    /// The axial position of the bearing edge next to row `k` of the grid solved on, if any.
+    fn edge_of_row(&self, k: usize) -> Option<f64> {
+        let l = self.problem.geometry.length_m;
+        if k == 0 {
+            Some(-0.5 * l)
+        } else if k + 1 == self.nz && !self.mirror_face {
+            Some(0.5 * l)
+        } else {
+            None
+        }
+    }
+
+    /// The film thickness at column j's centre angle and axial position z within row k's
+    /// cell, m: the rigid gap there plus the cell's deformation (uniform over the cell).
+    fn surface_gap(&self, st: &JournalState, j: usize, k: usize, z: f64) -> f64 {
+        let g = &self.problem.geometry;
+        let cs = (self.cos_c[j], self.sin_c[j]);
+        let h = self.h_cell[j * self.nz + k];
+        nominal_gap(g, st, cs, z) + (h - nominal_gap(g, st, cs, self.z_c[k]))
+    }
+
+    /// The minimum film and its angle (rad) from the thinnest column `j` at (row k, z) and its
+    /// two neighbours in θ: the vertex of the parabola through them. The gap is smooth in θ
+    /// (c − e·cos(θ − φ) for a rigid shell), and its minimum lies between cell centres: the
+    /// columns alone overstate it by up to e·Δθ²/8 (60 nm on 64 columns, 4 nm on 240), the
+    /// parabola by O(Δθ⁴).
+    fn refine_minimum_in_theta(
+        &self,
+        st: &JournalState,
+        (j, k, z): (usize, usize, f64),
+    ) -> (f64, f64) {
+        let nc = self.problem.grid.n_circ;
+        let h0 = self.surface_gap(st, j, k, z);
+        let theta = j as f64 * self.d_theta;
+        if nc < 3 || !h0.is_finite() {
+            return (h0, theta);
+        }
+        let hm = self.surface_gap(st, (j + nc - 1) % nc, k, z);
+        let hp = self.surface_gap(st, (j + 1) % nc, k, z);
+        let curvature = hp - 2.0 * h0 + hm;
+        if curvature.is_nan() || curvature <= 0.0 {
+            return (h0, theta);
+        }
+        // Vertex offset in cells; within half a cell, as h0 is the smallest of the three.
+        let t = (0.5 * (hm - hp) / curvature).clamp(-0.5, 0.5);
+        let h = h0 + 0.5 * t * (hp - hm) + 0.5 * t * t * curvature;
+        (h.min(h0), theta + t * self.d_theta)
+    }
+
     fn outputs_to(
         &self,
-        _st: &JournalState,
+        st: &JournalState,
         iterations: usize,
         residual: f64,
         full: bool,
@@ -2070,6 +2141,9 @@ impl FilmSolver {
         let mut f_film = 0.0;
         let mut f_asp = 0.0;
         let mut contact_cells = 0usize;
+        // Column, row and axial position of the thinnest film among the cell centres and the
+        // edges.
+        let mut thinnest = (0, 0, 0.0);
         let mut cav_cells = 0usize;
         let mut fill = vec![1.0; n];
         for j in 0..nc {
@@ -2092,11 +2166,12 @@ impl FilmSolver {
                 let pc = p[c];
                 sol.hydro_force_n[0] += pc * cc * da;
                 sol.hydro_force_n[1] += pc * sc * da;
-                let pa = self.pa_cell[c];
+                let asp = self.asperity[c];
+                let pa = asp.p0;
                 sol.asperity_force_n[0] += pa * cc * da;
                 sol.asperity_force_n[1] += pa * sc * da;
-                sol.moment_nm[0] += z * (pc + pa) * cc * da;
-                sol.moment_nm[1] += z * (pc + pa) * sc * da;
+                sol.moment_nm[0] += (z * (pc + pa) + asp.p1) * cc * da;
+                sol.moment_nm[1] += (z * (pc + pa) + asp.p1) * sc * da;
                 if prob.contact.in_contact(h, sigma) {
                     contact_cells += 1;
                 }
@@ -2106,8 +2181,16 @@ impl FilmSolver {
                 }
                 if h < sol.h_min_m {
                     sol.h_min_m = h;
-                    sol.h_min_theta_rad = j as f64 * self.d_theta;
-                    sol.h_min_z_m = z;
+                    thinnest = (j, k, z);
+                }
+                // The bearing's edges: a tilted journal's film is thinnest there, half a cell
+                // beyond the edge cells' centres.
+                if let Some(ze) = self.edge_of_row(k) {
+                    let he = self.surface_gap(st, j, k, ze);
+                    if he < sol.h_min_m {
+                        sol.h_min_m = he;
+                        thinnest = (j, k, ze);
+                    }
                 }
                 if !full {
                     continue;
@@ -2123,6 +2206,8 @@ impl FilmSolver {
                 f_asp += prob.contact.mu_boundary * pa * da;
             }
         }
+        (sol.h_min_m, sol.h_min_theta_rad) = self.refine_minimum_in_theta(st, thinnest);
+        sol.h_min_z_m = thinnest.2;
         sol.force_n = [
             sol.hydro_force_n[0] + sol.asperity_force_n[0],
             sol.hydro_force_n[1] + sol.asperity_force_n[1],
@@ -2239,17 +2324,20 @@ impl FilmSolver {
                 let c = j * nz + k;
                 let z = self.z_c[k];
                 let dp_du = self.dp_du(c);
-                let dpa_dh = self.dpa_cell[c];
-                let dhc = [-cc, -sc, -z * cc, -z * sc];
+                let asp = &self.asperity[c];
+                let rows = [cc, sc, z * cc, z * sc];
                 // Elastic shell: the cell gap also moves with its pressure, dh_c = C·dp_c, so
-                // the asperity pressure changes by dpa/dh·C·dp/du·du/ds as well.
-                let dpa_du = dpa_dh * self.compliance.unwrap_or(0.0) * dp_du;
+                // the asperity load changes by its gap response·C·dp/du·du/ds as well.
+                let mut via_u = asp.gap_response((cc, sc), z);
+                for (v, r) in via_u.iter_mut().zip(rows) {
+                    *v = dp_du * (r + *v * self.compliance.unwrap_or(0.0));
+                }
+                let k_asp = asp.stiffness((cc, sc), z);
                 for s in 0..ncols {
-                    let dp = (dp_du + dpa_du) * self.rhs[s * n + c] + dpa_dh * dhc[s];
-                    jac[0][s] += dp * cc * da;
-                    jac[1][s] += dp * sc * da;
-                    jac[2][s] += z * dp * cc * da;
-                    jac[3][s] += z * dp * sc * da;
+                    let du = self.rhs[s * n + c];
+                    for r in 0..4 {
+                        jac[r][s] += (via_u[r] * du + k_asp[r][s]) * da;
+                    }
                 }
             }
         }
@@ -2514,6 +2602,19 @@ fn mirror_qualifies(problem: &FilmProblem) -> bool {
         .all(|col| (0..nz / 2).all(|k| col[k] == col[nz - 1 - k]))
 }
 
+/// The rigid gap of the bearing at angle (cos θ, sin θ) and axial position z, m: the
+/// clearance less the journal's displacement there, plus the shell's edge relief.
+#[inline(always)]
+fn nominal_gap(
+    g: &super::BearingGeometry,
+    st: &JournalState,
+    (cos, sin): (f64, f64),
+    z: f64,
+) -> f64 {
+    g.clearance_m - (st.ex_m + st.tilt_x * z) * cos - (st.ey_m + st.tilt_y * z) * sin
+        + g.edge_relief.gap_m(z, g.length_m)
+}
+
 /// Whether `LUBEOPT_TRACE` asks for traces (read once).
 pub fn tracing() -> bool {
     static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
@@ -2606,8 +2707,8 @@ mod tests {
         let arrays = |s: &FilmSolver| {
             [
                 &s.h_cell,
-                &s.pa_cell,
-                &s.dpa_cell,
+                &s.asperity.iter().map(|a| a.p0).collect::<Vec<f64>>(),
+                &s.asperity.iter().map(|a| a.d0).collect::<Vec<f64>>(),
                 &s.ht_cell,
                 &s.dht_cell,
                 &s.t_th,

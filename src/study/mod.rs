@@ -392,8 +392,12 @@ pub fn default_optimization_study() -> String {
 /// evaluations fail); 5: runs to periodicity start with a cycle on a coarser grid (session 17:
 /// the same periodic cycles within their periodicity residuals, reached in fewer cycles);
 /// 6: the position Newton backtracks from trials that raise the force error (session 18:
-/// converged answers unchanged, a coarse-grid thin-film evaluation that cycled now runs).
-pub const MODEL_REVISION: u32 = 6;
+/// converged answers unchanged, a coarse-grid thin-film evaluation that cycled now runs);
+/// 7: the asperity load integrated over each cell's width, the edge faces' conductance
+/// half-way to the edge, h_min over the whole surface (edges, and between columns in θ)
+/// (session 21: tilted journals' edge films grid-converged; aligned h_min lower by up to
+/// e·Δθ²/8).
+pub const MODEL_REVISION: u32 = 7;
 
 /// What decides one evaluation besides the design and the grid and step: hashed by
 /// [`Study::model_key`].

@@ -447,7 +447,7 @@ pub fn write_report(
 Plots (SVG, and PNG of the same name): `friction.svg` and `asperity_friction.svg` (paper Fig. 11), `h_min_by_bearing.svg` (Fig. 12), `contact_ratio.svg` (Fig. 13). Tables: `conditions.csv`, `bearings.csv`, `endurance.csv`, `summary.csv`.",
         match study.numerics.load_model {
             super::LoadModel::Determinate => "Loads are statically determinate (each throw's force split between its two neighbouring main bearings) and the journals stay aligned: no crankshaft bending, no tilt or moment balance (`numerics.load_model = \"coupled\"` adds them).",
-            super::LoadModel::Coupled => "Loads come from the flexible crankshaft (an equivalent Timoshenko beam, Craig–Bampton reduced) on the seven films, with journal tilts and film moments in the balance; with rigid shells the edge pressure under a tilted journal is not grid-converged (the edge film is pessimistic); the equivalent beam's stiffness (`[crankshaft]`) is an estimate, not an FE model of a real crankshaft, and the heat balance (if any) uses the determinate loads.",
+            super::LoadModel::Coupled => "Loads come from the flexible crankshaft (an equivalent Timoshenko beam, Craig–Bampton reduced) on the seven films, with journal tilts and film moments in the balance; with rigid shells the edge pressure under a tilted journal is not grid-converged (the edge film and the friction are, to about 0.1 µm and 1 %); the equivalent beam's stiffness (`[crankshaft]`) is an estimate, not an FE model of a real crankshaft, and the heat balance (if any) uses the determinate loads.",
         },
         repeats_sentence(runs),
         match (

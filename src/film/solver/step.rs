@@ -288,15 +288,17 @@ impl FilmSolver {
             let (cc, sc) = (self.cos_c[j], self.sin_c[j]);
             for k in 0..nz {
                 let cell = j * nz + k;
-                let mut p = self.pressure_of(cell);
-                if sigma > 0.0 {
-                    p += self.pa_cell[cell];
-                }
+                let p = self.pressure_of(cell);
                 let z = self.z_c[k];
-                f[0] += p * cc * da;
-                f[1] += p * sc * da;
-                f[2] += z * p * cc * da;
-                f[3] += z * p * sc * da;
+                let asp = if sigma > 0.0 {
+                    self.asperity[cell].load((cc, sc), z)
+                } else {
+                    [0.0; 4]
+                };
+                f[0] += (p * cc + asp[0]) * da;
+                f[1] += (p * sc + asp[1]) * da;
+                f[2] += (z * p * cc + asp[2]) * da;
+                f[3] += (z * p * sc + asp[3]) * da;
             }
         }
         f
@@ -316,23 +318,23 @@ impl FilmSolver {
             let (cc, sc) = (self.cos_c[j], self.sin_c[j]);
             for kk in 0..nz {
                 let cell = j * nz + kk;
-                let dpa_dh = if sigma > 0.0 {
-                    self.dpa_cell[cell]
-                } else {
-                    0.0
-                };
-                // Elastic shell: the asperity pressure follows the cell's own pressure through
-                // δ = C·p (zero for a rigid shell).
-                let dp_du = self.dp_du(cell) * (1.0 + dpa_dh * self.compliance.unwrap_or(0.0));
                 let z = self.z_c[kk];
-                let dir = [cc * da, sc * da, z * cc * da, z * sc * da];
-                let dh = [-cc, -sc, -z * cc, -z * sc];
-                let da_p = dp_du * du[cell];
+                let (gap_response, k_asp) = if sigma > 0.0 {
+                    let asp = &self.asperity[cell];
+                    (asp.gap_response((cc, sc), z), asp.stiffness((cc, sc), z))
+                } else {
+                    ([0.0; 4], [[0.0; 4]; 4])
+                };
+                // Elastic shell: the asperity load follows the cell's own pressure through
+                // δ = C·p (zero for a rigid shell).
+                let dp_du = self.dp_du(cell);
+                let cm = self.compliance.unwrap_or(0.0);
+                let rows = [cc, sc, z * cc, z * sc];
                 for a in 0..4 {
-                    fa[a] += da_p * dir[a];
-                    for (b, dhb) in dh.iter().enumerate().take(ncols) {
-                        let dp = dp_du * du[(1 + b) * n + cell] + dpa_dh * dhb;
-                        k[a][b] += dp * dir[a];
+                    let dir = dp_du * (rows[a] + gap_response[a] * cm) * da;
+                    fa[a] += dir * du[cell];
+                    for b in 0..ncols {
+                        k[a][b] += dir * du[(1 + b) * n + cell] + k_asp[a][b] * da;
                     }
                 }
             }
