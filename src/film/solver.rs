@@ -1376,6 +1376,7 @@ impl FilmSolver {
         let asperity = &mut self.asperity[..];
         // Axial width of a cell (uniform; groove edge rows move faces, not cells).
         let dz_cell = g.length_m / self.problem.grid.n_axial as f64;
+        let half_dz = 0.5 * dz_cell;
         let (ht_cell, dht_cell) = (&mut self.ht_cell[..], &mut self.dht_cell[..]);
         let (t_th, a_th) = (&mut self.t_th[..], &mut self.a_th[..]);
         let (dt_th, da_th) = (&mut self.dt_th[..], &mut self.da_th[..]);
@@ -1424,6 +1425,8 @@ impl FilmSolver {
             let (cf, sf) = (cos_f[j], sin_f[j]);
             let t_scale = th_face_factor[j] * d_zeta / d_theta;
             let jp = (j + 1) % nc;
+            // |dh/dz| of the rigid gap at this angle (the relief aside).
+            let slope = (st.tilt_x * cc + st.tilt_y * sc).abs();
             for (k, &z) in z_c.iter().enumerate() {
                 let idx = j * nz + k;
                 let dcell = delta.map_or(0.0, |d| d[idx]);
@@ -1435,7 +1438,7 @@ impl FilmSolver {
                     contact,
                     sigma,
                     |zq| gap(cc, sc, zq) + dcell,
-                    (z, dz_cell, h),
+                    (z, dz_cell, h, slope * half_dz + relief.gap_m(z, g.length_m)),
                 );
                 (ht_cell[idx], dht_cell[idx]) = table.expected_gap(h);
                 h_min = h_min.min(h);
@@ -2318,6 +2321,7 @@ impl FilmSolver {
         self.tangent_state = Some(*_st);
         let da = self.cell_area_m2();
         let mut jac = [[0.0; 4]; 4];
+        let mut k_asp = asperity::StiffnessSum::default();
         for j in 0..nc {
             let (cc, sc) = (self.cos_c[j], self.sin_c[j]);
             for k in 0..nz {
@@ -2332,13 +2336,17 @@ impl FilmSolver {
                 for (v, r) in via_u.iter_mut().zip(rows) {
                     *v = dp_du * (r + *v * self.compliance.unwrap_or(0.0));
                 }
-                let k_asp = asp.stiffness((cc, sc), z);
-                for s in 0..ncols {
-                    let du = self.rhs[s * n + c];
-                    for r in 0..4 {
-                        jac[r][s] += (via_u[r] * du + k_asp[r][s]) * da;
+                k_asp.add(asp, (cc, sc), z, da);
+                for (row, v) in jac.iter_mut().zip(via_u) {
+                    for (s, x) in row.iter_mut().enumerate().take(ncols) {
+                        *x += v * self.rhs[s * n + c] * da;
                     }
                 }
+            }
+        }
+        for (row, asp) in jac.iter_mut().zip(k_asp.matrix()) {
+            for (x, a) in row.iter_mut().zip(asp).take(ncols) {
+                *x += a;
             }
         }
         if self.mirror_face {

@@ -74,15 +74,20 @@ impl CellAsperity {
     }
 
     /// A cell centred at `z_c` of width `dz` whose gap at axial position z is `gap(z)` (m).
-    /// `h_c` = gap(z_c).
+    /// `h_c` = gap(z_c); `slack` (m) bounds how far below h_c the gap falls inside the cell
+    /// (it spares the gap's evaluation at the cell's ends where h_c − slack is far from
+    /// contact).
     pub fn over_width(
         contact: &Contact,
         sigma: f64,
         gap: impl Fn(f64) -> f64,
-        (z_c, dz, h_c): (f64, f64, f64),
+        (z_c, dz, h_c, slack): (f64, f64, f64, f64),
     ) -> Self {
         if sigma <= 0.0 {
             return Self::default();
+        }
+        if h_c - slack >= QUADRATURE_LAMBDA * sigma {
+            return Self::uniform(contact, h_c, sigma);
         }
         let (lo, hi) = (gap(z_c - 0.5 * dz), gap(z_c + 0.5 * dz));
         if lo.min(hi).min(h_c) >= QUADRATURE_LAMBDA * sigma {
@@ -118,21 +123,13 @@ impl CellAsperity {
     }
 
     /// The derivative of [`Self::load`] in the journal state (e_x, e_y, γ_x, γ_y), through the
-    /// gap h = c − (e_x + γ_x·z)·cos − (e_y + γ_y·z)·sin at fixed film.
+    /// gap h = c − (e_x + γ_x·z)·cos − (e_y + γ_y·z)·sin at fixed film (one cell's part of
+    /// [`StiffnessSum`]).
+    #[cfg(test)]
     pub fn stiffness(&self, (cc, sc): (f64, f64), z_c: f64) -> [[f64; 4]; 4] {
-        // Rows and the gap's state derivatives as a + b·s: rows (cos, sin, z·cos, z·sin),
-        // dh/ds = −(cos, sin, z·cos, z·sin).
-        let a = [cc, sc, z_c * cc, z_c * sc];
-        let b = [0.0, 0.0, cc, sc];
-        let mut k = [[0.0; 4]; 4];
-        for r in 0..4 {
-            for s in 0..4 {
-                k[r][s] = -(a[r] * a[s] * self.d0
-                    + (a[r] * b[s] + b[r] * a[s]) * self.d1
-                    + b[r] * b[s] * self.d2);
-            }
-        }
-        k
+        let mut sum = StiffnessSum::default();
+        sum.add(self, (cc, sc), z_c, 1.0);
+        sum.matrix()
     }
 
     /// The derivative of [`Self::load`] in a uniform change of the cell's gap (the elastic
@@ -140,6 +137,60 @@ impl CellAsperity {
     pub fn gap_response(&self, (cc, sc): (f64, f64), z_c: f64) -> [f64; 4] {
         let m = z_c * self.d0 + self.d1;
         [self.d0 * cc, self.d0 * sc, m * cc, m * sc]
+    }
+}
+
+/// The asperity load's stiffness in the journal state summed over cells.
+///
+/// Rows (cos, sin, z·cos, z·sin) and the gap's state derivatives −(cos, sin, z·cos, z·sin)
+/// are both u·(1 or z) with u = (cos, sin), so entry (r, s) of a cell's stiffness is
+/// −u_r·u_s·G with G one of ⟨dp_a/dh⟩, ⟨dp_a/dh·z⟩, ⟨dp_a/dh·z²⟩. Nine sums (three products of
+/// u, three G) carry the whole 4 × 4 matrix: the bordered linearization visits every cell.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct StiffnessSum {
+    /// [cos², cos·sin, sin²] × [G₀₀, G₀₁, G₁₁].
+    s: [[f64; 3]; 3],
+}
+
+impl StiffnessSum {
+    /// A cell's G₀₀, G₀₁, G₁₁ about the mid-plane (centre z_c): summed over a column of
+    /// cells, they go to [`Self::add_column`] once.
+    #[inline(always)]
+    pub fn moments(a: &CellAsperity, z_c: f64) -> [f64; 3] {
+        let g01 = z_c * a.d0 + a.d1;
+        [a.d0, g01, z_c * (g01 + a.d1) + a.d2]
+    }
+
+    /// Adds a column of cells at angle (cos, sin) with summed [`Self::moments`] `g`, weighted
+    /// by `w` (a cell's area).
+    #[inline(always)]
+    pub fn add_column(&mut self, (cc, sc): (f64, f64), g: [f64; 3], w: f64) {
+        let uu = [cc * cc * w, cc * sc * w, sc * sc * w];
+        for (row, u) in self.s.iter_mut().zip(uu) {
+            for (x, gi) in row.iter_mut().zip(g) {
+                *x += u * gi;
+            }
+        }
+    }
+
+    /// Adds one cell at angle (cos, sin) and centre z_c, weighted by `w` (its area).
+    #[inline(always)]
+    pub fn add(&mut self, a: &CellAsperity, cs: (f64, f64), z_c: f64, w: f64) {
+        self.add_column(cs, Self::moments(a, z_c), w);
+    }
+
+    /// The 4 × 4 stiffness d(F_x, F_y, M_x, M_y)/d(e_x, e_y, γ_x, γ_y).
+    pub fn matrix(&self) -> [[f64; 4]; 4] {
+        let mut k = [[0.0; 4]; 4];
+        for (r, row) in k.iter_mut().enumerate() {
+            for (c, x) in row.iter_mut().enumerate() {
+                // Trig product index: xx, xy or yy; G index: which of r, c are moment/tilt.
+                let p = (r % 2) + (c % 2);
+                let g = (r / 2) + (c / 2);
+                *x = -self.s[p][g];
+            }
+        }
+        k
     }
 }
 
@@ -170,7 +221,7 @@ mod tests {
         // 5 mm cell (8 cells over 40 mm), tilt 350 µrad: the gap changes by 3.5σ across it.
         let (ct, sigma, dz, z_c) = (contact(), 0.5e-6, 5e-3, 17.5e-3);
         let gap = |z: f64| 0.3e-6 - 350e-6 * (z - z_c);
-        let a = CellAsperity::over_width(&ct, sigma, gap, (z_c, dz, gap(z_c)));
+        let a = CellAsperity::over_width(&ct, sigma, gap, (z_c, dz, gap(z_c), f64::INFINITY));
         let p = |s: f64| ct.pressure_pa(gap(z_c + s), sigma);
         let d = |s: f64| ct.pressure_and_derivative(gap(z_c + s), sigma).1;
         let refs = [
@@ -195,7 +246,7 @@ mod tests {
     #[test]
     fn a_uniform_gap_gives_the_centre_value_and_no_moment() {
         let (ct, sigma, dz, z_c) = (contact(), 0.5e-6, 2e-3, -5e-3);
-        let a = CellAsperity::over_width(&ct, sigma, |_| 0.4e-6, (z_c, dz, 0.4e-6));
+        let a = CellAsperity::over_width(&ct, sigma, |_| 0.4e-6, (z_c, dz, 0.4e-6, f64::INFINITY));
         let u = CellAsperity::uniform(&ct, 0.4e-6, sigma);
         // Weights sum to one up to round-off; the odd moment cancels to round-off.
         assert!((a.p0 - u.p0).abs() <= 1e-13 * u.p0);
@@ -214,7 +265,7 @@ mod tests {
         let c = 55e-6;
         let at = |st: [f64; 4]| {
             let gap = |z: f64| c - (st[0] + st[2] * z) * cc - (st[1] + st[3] * z) * sc;
-            CellAsperity::over_width(&ct, sigma, gap, (z_c, dz, gap(z_c)))
+            CellAsperity::over_width(&ct, sigma, gap, (z_c, dz, gap(z_c), f64::INFINITY))
         };
         let s0 = [-16e-6, 54e-6, -2e-4, 3e-4];
         let k = at(s0).stiffness((cc, sc), z_c);

@@ -15,6 +15,7 @@
 //! inexact-Newton tolerance; `B` (the film's position sensitivities) only needs to be good
 //! enough for the position update and comes from the latest LU applied once.
 
+use super::asperity::StiffnessSum;
 use super::{FilmSolver, SolveAccuracy, Trace};
 use crate::film::{FilmError, FilmSolution, JournalInertia, JournalState, Sensitivities};
 
@@ -314,29 +315,56 @@ impl FilmSolver {
         let sigma = self.surface.sigma_m();
         let mut fa = [0.0; 4];
         let mut k = [[0.0; 4]; 4];
+        // Elastic shell: the asperity load follows the cell's own pressure through δ = C·p.
+        let cm = if sigma > 0.0 {
+            self.compliance.unwrap_or(0.0)
+        } else {
+            0.0
+        };
         for j in 0..nc {
             let (cc, sc) = (self.cos_c[j], self.sin_c[j]);
             for kk in 0..nz {
                 let cell = j * nz + kk;
                 let z = self.z_c[kk];
-                let (gap_response, k_asp) = if sigma > 0.0 {
-                    let asp = &self.asperity[cell];
-                    (asp.gap_response((cc, sc), z), asp.stiffness((cc, sc), z))
-                } else {
-                    ([0.0; 4], [[0.0; 4]; 4])
-                };
-                // Elastic shell: the asperity load follows the cell's own pressure through
-                // δ = C·p (zero for a rigid shell).
-                let dp_du = self.dp_du(cell);
-                let cm = self.compliance.unwrap_or(0.0);
-                let rows = [cc, sc, z * cc, z * sc];
-                for a in 0..4 {
-                    let dir = dp_du * (rows[a] + gap_response[a] * cm) * da;
-                    fa[a] += dir * du[cell];
-                    for b in 0..ncols {
-                        k[a][b] += dir * du[(1 + b) * n + cell] + k_asp[a][b] * da;
+                let mut dir = [cc * da, sc * da, z * cc * da, z * sc * da];
+                if cm != 0.0 {
+                    let g = self.asperity[cell].gap_response((cc, sc), z);
+                    for (d, g) in dir.iter_mut().zip(g) {
+                        *d += g * cm * da;
                     }
                 }
+                let dp_du = self.dp_du(cell);
+                let mut dp = [0.0; 4];
+                for (b, x) in dp.iter_mut().enumerate().take(ncols) {
+                    *x = dp_du * du[(1 + b) * n + cell];
+                }
+                let da_p = dp_du * du[cell];
+                for a in 0..4 {
+                    fa[a] += da_p * dir[a];
+                    for b in 0..ncols {
+                        k[a][b] += dp[b] * dir[a];
+                    }
+                }
+            }
+        }
+        // The asperity load's own stiffness (at fixed film), a column of cells at a time.
+        let mut k_asp = StiffnessSum::default();
+        if sigma > 0.0 {
+            for j in 0..nc {
+                let mut g = [0.0; 3];
+                for kk in 0..nz {
+                    let m = StiffnessSum::moments(&self.asperity[j * nz + kk], self.z_c[kk]);
+                    for (g, m) in g.iter_mut().zip(m) {
+                        *g += m;
+                    }
+                }
+                k_asp.add_column((self.cos_c[j], self.sin_c[j]), g, da);
+            }
+        }
+        let k_asp = k_asp.matrix();
+        for (row, asp) in k.iter_mut().zip(k_asp) {
+            for (x, a) in row.iter_mut().zip(asp).take(ncols) {
+                *x += a;
             }
         }
         (fa, k)
