@@ -445,3 +445,55 @@ fn clearance_at_1900rpm(
         .geometry
         .clearance_m
 }
+
+#[test]
+fn cycle_min_films_converge_in_grid_and_time_step() {
+    // Issue 4: time-step and grid convergence of each bearing's cycle min h_min, coupled
+    // 1900 rpm. The end journals tilt by ~350 µrad and run into their edges, so the films
+    // are thin (−0.1 to 1 µm) and a relative tolerance would mean nothing: the bounds are
+    // absolute, in units of the composite roughness σ = 0.5 µm. Measured (this test's
+    // printout): halving the step on 8 × 64 moves no bearing by more than 0.035 µm, refining
+    // 8 × 64 to 12 × 120 by 0.075 µm (MB4; 16 × 160 moves it 0.032 µm further). Bounds:
+    // 0.1σ and 0.25σ. Before the films integrated the asperity load over each cell's width
+    // and took h_min at the edges, MB1 moved 0.35 µm between these grids (BENCHMARKS.md,
+    // session 21).
+    let sigma = 0.5e-6;
+    let run = |n_axial, n_circ, step_deg| {
+        let settings = CrankTrainSettings {
+            step_deg,
+            ..Default::default()
+        };
+        let r = film_train_on(lubeopt::film::Grid { n_axial, n_circ }, settings).1;
+        assert!(r.periodic, "{n_axial}x{n_circ} at {step_deg}° not periodic");
+        r.bearings
+            .iter()
+            .map(|b| b.summary.min_h_min_m)
+            .collect::<Vec<f64>>()
+    };
+    let base = run(8, 64, 4.0);
+    let half_step = run(8, 64, 2.0);
+    let finer = run(12, 120, 4.0);
+    for j in 0..7 {
+        eprintln!(
+            "MB{}: min h_min 8x64@4° {:.3} µm, @2° {:.3} µm, 12x120@4° {:.3} µm",
+            j + 1,
+            base[j] * 1e6,
+            half_step[j] * 1e6,
+            finer[j] * 1e6
+        );
+        assert!(
+            (half_step[j] - base[j]).abs() <= 0.1 * sigma,
+            "MB{}: step halving moved min h_min {} -> {}",
+            j + 1,
+            base[j],
+            half_step[j]
+        );
+        assert!(
+            (finer[j] - base[j]).abs() <= 0.25 * sigma,
+            "MB{}: grid refinement moved min h_min {} -> {}",
+            j + 1,
+            base[j],
+            finer[j]
+        );
+    }
+}
