@@ -92,25 +92,35 @@ fn a_tilted_journal_runs_thinnest_where_the_relief_starts() {
     };
     let plain = force(problem(GRID, 0.04, EdgeRelief::NONE), &s, true);
     let relieved = force(problem(GRID, 0.04, relief(10.0, 3.0)), &s, true);
-    // Plain bore: the thinnest film in the edge cell (centre 0.83 mm from the edge).
-    assert!(plain.h_min_z_m > 0.019, "{}", plain.h_min_z_m);
-    // Relieved: at the last cell before the relief starts (17 mm), give or take a cell
-    // (1.67 mm), and thicker than the plain bore's edge film.
+    // Plain bore: the thinnest film at the edge itself.
+    assert_eq!(plain.h_min_z_m, 0.02);
+    // Relieved: near where the relief starts (17 mm), and thicker than the plain bore's edge
+    // film.
     assert!(
         (relieved.h_min_z_m - 0.017).abs() < 1.7e-3,
         "{}",
         relieved.h_min_z_m
     );
     assert!(relieved.h_min_m > plain.h_min_m + 0.5e-6);
-    // Closed form of the gap there: c − |e(z)| at the line of centres (the nearest cell
-    // centre in θ is within half a cell, 0.75°, of it: cos error < 1e-4 of e).
-    let z = relieved.h_min_z_m;
-    let e = s.ey_m + s.tilt_y * z;
-    let expected = c - e.abs() + relief(10.0, 3.0).gap_m(z, 0.04);
+    // Closed form: the gap at the line of centres (e_x = 0), c − |e(z)| + relief(z), is convex
+    // in z; its minimum by a scan of 200 000 points over the width (spacing 0.2 µm: the
+    // profile's curvature 2·depth/width² puts the scan within 1e-15 m of it).
+    let gap = |z: f64| c - (s.ey_m + s.tilt_y * z).abs() + relief(10.0, 3.0).gap_m(z, 0.04);
+    let (want, want_z) = (0..=200_000)
+        .map(|i| -0.02 + 0.04 * i as f64 / 200_000.0)
+        .map(|z| (gap(z), z))
+        .fold((f64::INFINITY, 0.0), |a, b| if b.0 < a.0 { b } else { a });
+    // The golden-section search in z is exact to ~1e-9 of a cell; the parabola in θ through
+    // three columns misses the cosine's minimum by O(e·Δθ⁴) ≈ 1e-13 m on 240 columns.
     assert!(
-        (relieved.h_min_m - expected).abs() < 1e-4 * c,
-        "{} vs {expected}",
+        (relieved.h_min_m - want).abs() < 1e-10,
+        "{} vs {want}",
         relieved.h_min_m
+    );
+    assert!(
+        (relieved.h_min_z_m - want_z).abs() < 1e-5,
+        "z {} vs {want_z}",
+        relieved.h_min_z_m
     );
 }
 

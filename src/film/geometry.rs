@@ -27,12 +27,13 @@ pub struct BearingGeometry {
 /// a tilted journal sits at the very edge cell; with it, where the relief starts
 /// (tests/film_edge_relief.rs).
 ///
-/// What it does not do (measured, BENCHMARKS.md session 19): it does not make the coupled
-/// crank train's end-bearing film grid-converged. At 1900 rpm, 10 µm over 3 mm, rigid shells,
-/// MB1's cycle minimum is 0.51 / 0.29 / −0.12 µm on 12 × 120 / 16 × 160 / 24 × 240 cells
-/// (plain bore: 0.58 / – / 0.19 µm). The tilted journal then bears on the relief's start
-/// instead of the edge, and that concentrated rigid contact sharpens as the axial cells shrink.
-/// Resolve the zone with axial cells narrower than its width.
+/// What it does not do (measured, BENCHMARKS.md sessions 19 and 21): it does not make the
+/// coupled crank train's end-bearing film grid-converged. At 1900 rpm, 10 µm over 3 mm, rigid
+/// shells, MB1's cycle minimum (the surface minimum, found inside the cell that holds the
+/// relief's start) is −0.21 / 0.01 / −0.24 µm on 12 × 120 / 16 × 160 / 24 × 240 cells (plain
+/// bore: −0.10 / – / −0.14 µm). The tilted journal then bears on the relief's start instead of
+/// the edge. The Reynolds equation sees the gap at the cell centres only, and a 12 × 120 cell
+/// (3.3 mm) spans most of the zone. Resolve the zone with axial cells narrower than its width.
 ///
 /// Limits: the relief is the same all around the bore and on both edges. The relief zone is
 /// solved with the same averaged Reynolds equation, since its film is still thin against the

@@ -2078,6 +2078,59 @@ impl FilmSolver {
         nominal_gap(g, st, cs, z) + (h - nominal_gap(g, st, cs, self.z_c[k]))
     }
 
+    /// The thinnest point of column j over the width of row k and its two neighbours, from the
+    /// thinnest cell centre or edge (j, k, z) found among them: (j, row, z). A shell's edge
+    /// relief puts the thinnest film of a tilted journal inside the bearing, where the relief
+    /// starts, and cell centres miss it by up to tilt·Δz/2. Within a cell the gap is the
+    /// rigid gap (linear in z, plus the relief's convex profile) plus one deformation, so it
+    /// is convex there and a golden-section search finds its minimum.
+    fn refine_minimum_in_z(
+        &self,
+        st: &JournalState,
+        (j, k, z): (usize, usize, f64),
+    ) -> (usize, usize, f64) {
+        let g = &self.problem.geometry;
+        if !g.edge_relief.is_active() {
+            // Without relief the gap is linear in z within a cell: centres and edges hold
+            // the minimum already.
+            return (j, k, z);
+        }
+        let dz = g.length_m / self.problem.grid.n_axial as f64;
+        let f = |kk: usize, zz: f64| self.surface_gap(st, j, kk, zz);
+        let mut best = (f(k, z), k, z);
+        for kk in k.saturating_sub(1)..(k + 2).min(self.nz) {
+            let (mut a, mut b) = (self.z_c[kk] - 0.5 * dz, self.z_c[kk] + 0.5 * dz);
+            for zz in [a, b] {
+                let h = f(kk, zz);
+                if h < best.0 {
+                    best = (h, kk, zz);
+                }
+            }
+            // 40 golden-section steps shrink the cell by 0.618⁴⁰ ≈ 4e-9.
+            const R: f64 = 0.618_033_988_749_894_8;
+            let (mut x1, mut x2) = (b - R * (b - a), a + R * (b - a));
+            let (mut f1, mut f2) = (f(kk, x1), f(kk, x2));
+            for _ in 0..40 {
+                if f1 <= f2 {
+                    b = x2;
+                    (x2, f2) = (x1, f1);
+                    x1 = b - R * (b - a);
+                    f1 = f(kk, x1);
+                } else {
+                    a = x1;
+                    (x1, f1) = (x2, f2);
+                    x2 = a + R * (b - a);
+                    f2 = f(kk, x2);
+                }
+            }
+            let (h, zz) = if f1 <= f2 { (f1, x1) } else { (f2, x2) };
+            if h < best.0 {
+                best = (h, kk, zz);
+            }
+        }
+        (j, best.1, best.2)
+    }
+
     /// The minimum film and its angle (rad) from the thinnest column `j` at (row k, z) and its
     /// two neighbours in θ: the vertex of the parabola through them. The gap is smooth in θ
     /// (c − e·cos(θ − φ) for a rigid shell), and its minimum lies between cell centres: the
@@ -2209,6 +2262,7 @@ impl FilmSolver {
                 f_asp += prob.contact.mu_boundary * pa * da;
             }
         }
+        let thinnest = self.refine_minimum_in_z(st, thinnest);
         (sol.h_min_m, sol.h_min_theta_rad) = self.refine_minimum_in_theta(st, thinnest);
         sol.h_min_z_m = thinnest.2;
         sol.force_n = [
