@@ -46,7 +46,8 @@ pub struct FilmSolution {
     pub p_max_pa: f64,
     /// Peak asperity contact pressure, Pa.
     pub p_asperity_max_pa: f64,
-    /// Share of the film area where asperities touch (h/σ < 4, paper eq. 22).
+    /// Share of the film area where asperities touch (h/σ < 4, paper eq. 22), with the gap
+    /// taken linear across each half of a cell's width.
     pub contact_ratio: f64,
     /// Net oil flow delivered by the supply features, m³/s.
     pub supply_flow_m3_s: f64,

@@ -2078,6 +2078,36 @@ impl FilmSolver {
         nominal_gap(g, st, cs, z) + (h - nominal_gap(g, st, cs, self.z_c[k]))
     }
 
+    /// The share of cell (j, k)'s width where asperities touch (h < 4σ, paper eq. 22), with the
+    /// gap taken linear over each half of the cell (exact for a tilted journal on a plain
+    /// bore). A centre-value test would count an edge strip narrower than a cell as all or
+    /// nothing.
+    fn contact_fraction(&self, st: &JournalState, j: usize, k: usize, sigma: f64) -> f64 {
+        if sigma <= 0.0 {
+            return 0.0;
+        }
+        let limit = crate::surface::CONTACT_LAMBDA * sigma;
+        let h = self.h_cell[j * self.nz + k];
+        let dz = self.problem.geometry.length_m / self.problem.grid.n_axial as f64;
+        let z = self.z_c[k];
+        // Below `limit` along the segment from gap a to gap b.
+        let below = |a: f64, b: f64| {
+            let (lo, hi) = (a.min(b), a.max(b));
+            if hi < limit {
+                1.0
+            } else if lo >= limit {
+                0.0
+            } else {
+                (limit - lo) / (hi - lo)
+            }
+        };
+        let (lo, hi) = (
+            self.surface_gap(st, j, k, z - 0.5 * dz),
+            self.surface_gap(st, j, k, z + 0.5 * dz),
+        );
+        0.5 * (below(lo, h) + below(h, hi))
+    }
+
     /// The thinnest point of column j over the width of row k and its two neighbours, from the
     /// thinnest cell centre or edge (j, k, z) found among them: (j, row, z). A shell's edge
     /// relief puts the thinnest film of a tilted journal inside the bearing, where the relief
@@ -2196,7 +2226,8 @@ impl FilmSolver {
         let mut f_full = 0.0;
         let mut f_film = 0.0;
         let mut f_asp = 0.0;
-        let mut contact_cells = 0usize;
+        // Cells' worth of film area where asperities touch.
+        let mut contact_area = 0.0;
         // Column, row and axial position of the thinnest film among the cell centres and the
         // edges.
         let mut thinnest = (0, 0, 0.0);
@@ -2228,9 +2259,7 @@ impl FilmSolver {
                 sol.asperity_force_n[1] += pa * sc * da;
                 sol.moment_nm[0] += (z * (pc + pa) + asp.p1) * cc * da;
                 sol.moment_nm[1] += (z * (pc + pa) + asp.p1) * sc * da;
-                if prob.contact.in_contact(h, sigma) {
-                    contact_cells += 1;
-                }
+                contact_area += self.contact_fraction(st, j, k, sigma);
                 sol.p_asperity_max_pa = sol.p_asperity_max_pa.max(pa);
                 if pc > sol.p_max_pa {
                     sol.p_max_pa = pc;
@@ -2278,7 +2307,7 @@ impl FilmSolver {
         sol.asperity_torque_nm = f_asp * g.radius_m;
         sol.hydraulic_power_w = sol.hydraulic_torque_nm * omega;
         sol.asperity_power_w = sol.asperity_torque_nm * omega;
-        sol.contact_ratio = contact_cells as f64 / n as f64;
+        sol.contact_ratio = contact_area / n as f64;
         sol.cavitated_fraction = cav_cells as f64 / n as f64;
         if !full {
             return Ok(sol);
