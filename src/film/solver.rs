@@ -545,6 +545,11 @@ impl FilmSolver {
             * self.multiplicity() as f64
     }
 
+    /// Axial width of a cell, m (uniform: groove edge rows move faces, not cells).
+    fn cell_width_m(&self) -> f64 {
+        self.problem.geometry.length_m / self.problem.grid.n_axial as f64
+    }
+
     /// Index, on the grid solved on, of full-grid axial row `k`.
     fn work_axial(&self, k: usize) -> usize {
         if self.mirror_face {
@@ -1372,11 +1377,10 @@ impl FilmSolver {
         let (z_c, z_f) = (&self.z_c[..nz], &self.z_f[..=nz]);
         let (th_face_factor, z_face_factor) = (&self.th_face_factor, &self.z_face_factor);
         let mirror_face = self.mirror_face;
+        let dz_cell = self.cell_width_m();
+        let half_dz = 0.5 * dz_cell;
         let h_cell = &mut self.h_cell[..];
         let asperity = &mut self.asperity[..];
-        // Axial width of a cell (uniform; groove edge rows move faces, not cells).
-        let dz_cell = g.length_m / self.problem.grid.n_axial as f64;
-        let half_dz = 0.5 * dz_cell;
         let (ht_cell, dht_cell) = (&mut self.ht_cell[..], &mut self.dht_cell[..]);
         let (t_th, a_th) = (&mut self.t_th[..], &mut self.a_th[..]);
         let (dt_th, da_th) = (&mut self.dt_th[..], &mut self.da_th[..]);
@@ -2088,7 +2092,7 @@ impl FilmSolver {
         }
         let limit = crate::surface::CONTACT_LAMBDA * sigma;
         let h = self.h_cell[j * self.nz + k];
-        let dz = self.problem.geometry.length_m / self.problem.grid.n_axial as f64;
+        let dz = self.cell_width_m();
         let z = self.z_c[k];
         // Below `limit` along the segment from gap a to gap b.
         let below = |a: f64, b: f64| {
@@ -2125,7 +2129,7 @@ impl FilmSolver {
             // the minimum already.
             return (j, k, z);
         }
-        let dz = g.length_m / self.problem.grid.n_axial as f64;
+        let dz = self.cell_width_m();
         let f = |kk: usize, zz: f64| self.surface_gap(st, j, kk, zz);
         let mut best = (f(k, z), k, z);
         for kk in k.saturating_sub(1)..(k + 2).min(self.nz) {
