@@ -63,6 +63,14 @@ impl FilmSolver {
         let h = self.h_cell[j * self.nz + k];
         let dz = self.cell_width_m();
         let z = self.z_c[k];
+        // Far from contact (most cells): the gap falls across half a cell by at most the
+        // tilt's slope there plus the relief at the centre (the relief is ≥ 0), so neither
+        // end can reach the limit. Spares the two end gaps, with the same answer.
+        let g = &self.problem.geometry;
+        let slope = (st.tilt_x * self.cos_c[j] + st.tilt_y * self.sin_c[j]).abs();
+        if h - slope * 0.5 * dz - g.edge_relief.gap_m(z, g.length_m) >= limit {
+            return 0.0;
+        }
         // Below `limit` along the segment from gap a to gap b.
         let below = |a: f64, b: f64| {
             let (lo, hi) = (a.min(b), a.max(b));
