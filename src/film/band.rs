@@ -312,9 +312,18 @@ impl BandLu {
         };
         // Forward: unit lower factor by columns, then the border rows. (One right-hand side
         // without the per-column iterator over them: a tenth of a solve.)
+        // Pivots below `full` have all N multipliers (N ≠ 0): their axpys on fixed-size
+        // arrays ([`axpy_fixed`]), the rest through the general path; the same arithmetic.
+        let full = if N != 0 { m.saturating_sub(N) } else { 0 };
         if k == 1 {
             let x = &mut b[..n];
-            for i in 0..m {
+            for (i, l) in self.lower_t[..full * N].chunks_exact(N.max(1)).enumerate() {
+                let xi = x[i];
+                if xi != 0.0 {
+                    axpy_fixed::<N>(&mut x[i + 1..i + 1 + N], -xi, l);
+                }
+            }
+            for i in full..m {
                 let len = nz.min(m - 1 - i);
                 let xi = x[i];
                 if xi != 0.0 {
@@ -326,7 +335,15 @@ impl BandLu {
                 }
             }
         } else {
-            for i in 0..m {
+            for (i, l) in self.lower_t[..full * N].chunks_exact(N.max(1)).enumerate() {
+                for x in b.chunks_exact_mut(n).take(k) {
+                    let xi = x[i];
+                    if xi != 0.0 {
+                        axpy_fixed::<N>(&mut x[i + 1..i + 1 + N], -xi, l);
+                    }
+                }
+            }
+            for i in full..m {
                 let len = nz.min(m - 1 - i);
                 let l = &self.lower_t[i * nz..i * nz + len];
                 for x in b.chunks_exact_mut(n).take(k) {
@@ -358,9 +375,18 @@ impl BandLu {
                 }
             }
         }
+        // Pivots from `lowest` on have all N entries of U above them (N ≠ 0).
+        let lowest = if N != 0 { N.min(m) } else { m };
         if k == 1 {
             let x = &mut b[..n];
-            for i in (0..m).rev() {
+            for i in (lowest..m).rev() {
+                let xi = x[i] * self.inv_pivot[i];
+                x[i] = xi;
+                if xi != 0.0 {
+                    axpy_fixed::<N>(&mut x[i - N..i], -xi, &self.upper_t[i * N..(i + 1) * N]);
+                }
+            }
+            for i in (0..lowest).rev() {
                 let lo = i.saturating_sub(nz);
                 let xi = x[i] * self.inv_pivot[i];
                 x[i] = xi;
@@ -374,7 +400,18 @@ impl BandLu {
             }
             return;
         }
-        for i in (0..m).rev() {
+        for i in (lowest..m).rev() {
+            let u = &self.upper_t[i * N..(i + 1) * N];
+            let inv = self.inv_pivot[i];
+            for x in b.chunks_exact_mut(n).take(k) {
+                let xi = x[i] * inv;
+                x[i] = xi;
+                if xi != 0.0 {
+                    axpy_fixed::<N>(&mut x[i - N..i], -xi, u);
+                }
+            }
+        }
+        for i in (0..lowest).rev() {
             let lo = i.saturating_sub(nz);
             let u = &self.upper_t[i * nz + lo + nz - i..(i + 1) * nz];
             let inv = self.inv_pivot[i];
@@ -454,7 +491,7 @@ fn edge_index(c: usize, nz: usize, m: usize) -> usize {
 /// Loads band column c and border row c into the windows' slot `slot`: the interior from the
 /// matrix (and its largest entry into `col_max`), the ends from their copies.
 #[inline(always)]
-fn load_column(
+fn load_column<const N: usize>(
     c: usize,
     slot: usize,
     (nz, m): (usize, usize),
@@ -467,8 +504,13 @@ fn load_column(
     let col = &mut window[slot * w..(slot + 1) * w];
     let row = &mut right_window[slot * nz..(slot + 1) * nz];
     if c >= nz && c + nz < m {
-        col.fill(0.0);
-        row.fill(0.0);
+        if N != 0 {
+            // (Sizes known here: stores in place of two calls to memset.)
+            fill_zero::<N>(col, row);
+        } else {
+            col.fill(0.0);
+            row.fill(0.0);
+        }
         let n = m + nz;
         let c0 = if c + src.shift >= n {
             c + src.shift - n
@@ -549,7 +591,7 @@ fn eliminate<const N: usize>(p: Parts<'_>) -> Result<(), BandRefusal> {
     // Column (and border row) j lives at j − base of the windows.
     let mut base = 0;
     for c in 0..(nz + 1).min(m) {
-        load_column(c, c, (nz, m), &source, window, right_window, col_max);
+        load_column::<N>(c, c, (nz, m), &source, window, right_window, col_max);
     }
     // Row i of U (right of the diagonal) and column i of L (below it), contiguous.
     let (mut urow, mut lcol) = (vec![0.0; nz], vec![0.0; nz]);
@@ -563,7 +605,7 @@ fn eliminate<const N: usize>(p: Parts<'_>) -> Result<(), BandRefusal> {
                 right_window.copy_within((i - base) * nz..(c - base) * nz, 0);
                 base = i;
             }
-            load_column(c, c - base, (nz, m), &source, window, right_window, col_max);
+            load_column::<N>(c, c - base, (nz, m), &source, window, right_window, col_max);
         }
         let band = &mut *window;
         let right = &mut *right_window;
@@ -577,45 +619,58 @@ fn eliminate<const N: usize>(p: Parts<'_>) -> Result<(), BandRefusal> {
         inv_pivot[i] = inv;
         let last = (i + nz).min(m - 1);
         let len = last - i;
-        // Column i below the diagonal: the multipliers (contiguous in column-major storage).
-        let col = &mut band[iw * w + nz + 1..iw * w + nz + 1 + len];
-        for (x, l) in col.iter_mut().zip(lcol.iter_mut()) {
-            *x *= inv;
-            *l = *x;
-        }
-        lower_t[i * nz..i * nz + len].copy_from_slice(&lcol[..len]);
-        // Row i right of the diagonal: U(i, i+1+d) sits in column i+1+d, d+1 above its
-        // diagonal. Final now: copy it into the substitution layouts.
-        for d in 0..len {
-            let u = band[(iw + 1 + d) * w + nz - 1 - d];
-            urow[d] = u;
-            upper_t[(i + 1 + d) * nz + nz - 1 - d] = u;
-        }
-        let (rhead, rtail) = right.split_at_mut((iw + 1) * nz);
-        let upper_right = &rhead[iw * nz..];
-        for (b, &u) in upper_right.iter().enumerate() {
-            right_t[b * m + i] = u;
-        }
-        // The rank-one update column by column: column j = i+1+d loses U(i, j)·L(·, i) on rows
-        // i+1..=last (contiguous). Entry by entry the same products and sums as a row-wise
-        // update, in the same order over pivots: the factors are bit-identical to it. A zero
-        // U(i, j) skips the column (whole cavitated regions, predictably).
-        for (d, &u) in urow[..len].iter().enumerate() {
-            if u != 0.0 {
-                let start = (iw + 1 + d) * w + nz - d;
-                axpy_n::<N>(&mut band[start..start + len], -u, &lcol[..len]);
+        if N != 0 && len == N {
+            // Every pivot but the last nz: the same arithmetic with the sizes fixed.
+            interior_pivot::<N>(
+                (band, right),
+                (iw, i, m),
+                inv,
+                i >= right_first,
+                (lower_t, upper_t, right_t),
+                (&mut lcol, &mut urow),
+            );
+        } else {
+            // Column i below the diagonal: the multipliers (contiguous in column-major storage).
+            let col = &mut band[iw * w + nz + 1..iw * w + nz + 1 + len];
+            for (x, l) in col.iter_mut().zip(lcol.iter_mut()) {
+                *x *= inv;
+                *l = *x;
             }
-        }
-        // Rows above `right_first` have no border entries, nor gain any.
-        if i >= right_first {
-            for (d, &l) in lcol[..len].iter().enumerate() {
-                if l != 0.0 {
-                    let ro = d * nz;
-                    axpy_n::<N>(&mut rtail[ro..ro + nz], -l, upper_right);
+            lower_t[i * nz..i * nz + len].copy_from_slice(&lcol[..len]);
+            // Row i right of the diagonal: U(i, i+1+d) sits in column i+1+d, d+1 above its
+            // diagonal. Final now: copy it into the substitution layouts.
+            for d in 0..len {
+                let u = band[(iw + 1 + d) * w + nz - 1 - d];
+                urow[d] = u;
+                upper_t[(i + 1 + d) * nz + nz - 1 - d] = u;
+            }
+            let (rhead, rtail) = right.split_at_mut((iw + 1) * nz);
+            let upper_right = &rhead[iw * nz..];
+            for (b, &u) in upper_right.iter().enumerate() {
+                right_t[b * m + i] = u;
+            }
+            // The rank-one update column by column: column j = i+1+d loses U(i, j)·L(·, i) on rows
+            // i+1..=last (contiguous). Entry by entry the same products and sums as a row-wise
+            // update, in the same order over pivots: the factors are bit-identical to it. A zero
+            // U(i, j) skips the column (whole cavitated regions, predictably).
+            for (d, &u) in urow[..len].iter().enumerate() {
+                if u != 0.0 {
+                    let start = (iw + 1 + d) * w + nz - d;
+                    axpy_n::<N>(&mut band[start..start + len], -u, &lcol[..len]);
+                }
+            }
+            // Rows above `right_first` have no border entries, nor gain any.
+            if i >= right_first {
+                for (d, &l) in lcol[..len].iter().enumerate() {
+                    if l != 0.0 {
+                        let ro = d * nz;
+                        axpy_n::<N>(&mut rtail[ro..ro + nz], -l, upper_right);
+                    }
                 }
             }
         }
         if i >= bottom_first {
+            let upper_right = &right[iw * nz..(iw + 1) * nz];
             for a in 0..nz {
                 let row = &mut bottom[a * m..(a + 1) * m];
                 let l = row[i] * inv;
@@ -628,6 +683,89 @@ fn eliminate<const N: usize>(p: Parts<'_>) -> Result<(), BandRefusal> {
         }
     }
     Ok(())
+}
+
+/// One pivot of [`eliminate`] with a full column of `N` multipliers below it (all but the
+/// last `N` pivots), on arrays of fixed size: the same products and sums in the same order as
+/// the general path, so the factors are bit-identical, without its per-column slicing and
+/// length checks (which took more instructions than the arithmetic, BENCHMARKS.md session 22).
+#[inline(always)]
+fn interior_pivot<const N: usize>(
+    (band, right): (&mut [f64], &mut [f64]),
+    (iw, i, m): (usize, usize, usize),
+    inv: f64,
+    border: bool,
+    (lower_t, upper_t, right_t): (&mut [f64], &mut [f64], &mut [f64]),
+    (lcol, urow): (&mut [f64], &mut [f64]),
+) {
+    let w = 2 * N + 1;
+    let lc: &mut [f64; N] = (&mut lcol[..N]).try_into().unwrap();
+    let col: &mut [f64; N] = (&mut band[iw * w + N + 1..iw * w + 2 * N + 1])
+        .try_into()
+        .unwrap();
+    for (x, l) in col.iter_mut().zip(lc.iter_mut()) {
+        *x *= inv;
+        *l = *x;
+    }
+    lower_t[i * N..(i + 1) * N].copy_from_slice(lc);
+    let lc = *lc;
+    // Column i+1+d holds U(i, i+1+d) at `first + 2N·d`, just above the N rows this pivot
+    // updates.
+    let first = (iw + 1) * w + N - 1;
+    let cols = &mut band[first..first + (N - 1) * 2 * N + N + 1];
+    let urow: &mut [f64; N] = (&mut urow[..N]).try_into().unwrap();
+    let upper_t = &mut upper_t[(i + 1) * N..(i + 1 + N) * N];
+    for d in 0..N {
+        let p = d * 2 * N;
+        let u = cols[p];
+        urow[d] = u;
+        upper_t[d * N + N - 1 - d] = u;
+        if u != 0.0 {
+            let y: &mut [f64; N] = (&mut cols[p + 1..p + 1 + N]).try_into().unwrap();
+            let a = -u;
+            for k in 0..N {
+                y[k] += a * lc[k];
+            }
+        }
+    }
+    // Rows above `right_first` have no border entries, nor gain any (and the substitution
+    // reads the border from there on).
+    if border {
+        let (rhead, rtail) = right.split_at_mut((iw + 1) * N);
+        let ur: [f64; N] = rhead[iw * N..(iw + 1) * N].try_into().unwrap();
+        for (b, &u) in ur.iter().enumerate() {
+            right_t[b * m + i] = u;
+        }
+        for d in 0..N {
+            let l = lc[d];
+            if l != 0.0 {
+                let y: &mut [f64; N] = (&mut rtail[d * N..(d + 1) * N]).try_into().unwrap();
+                let a = -l;
+                for k in 0..N {
+                    y[k] += a * ur[k];
+                }
+            }
+        }
+    }
+}
+
+/// Zeroes a band column (2N + 1 entries) and a border row (N) of the windows.
+#[inline(always)]
+fn fill_zero<const N: usize>(col: &mut [f64], row: &mut [f64]) {
+    for x in &mut col[..2 * N + 1] {
+        *x = 0.0;
+    }
+    let row: &mut [f64; N] = row.try_into().unwrap();
+    *row = [0.0; N];
+}
+
+/// y += a·x for slices of length `N` (≠ 0), on fixed-size arrays.
+#[inline(always)]
+fn axpy_fixed<const N: usize>(y: &mut [f64], a: f64, x: &[f64]) {
+    let (y, x): (&mut [f64; N], &[f64; N]) = (y.try_into().unwrap(), x.try_into().unwrap());
+    for k in 0..N {
+        y[k] += a * x[k];
+    }
 }
 
 /// y += a·x, unrolled when both have length `N` (≠ 0); the same arithmetic either way.
