@@ -88,6 +88,8 @@ pub(crate) struct CoefficientTable {
     h_split: f64,
     dh_c: f64,
     inv_dh_c: f64,
+    /// Intervals above `h_split`, as a float (the lookup's range check).
+    n_coarse: f64,
     /// The interpolation data by interval, grouped by what each lookup needs.
     intervals: Intervals,
 }
@@ -177,6 +179,7 @@ impl CoefficientTable {
                 h_split: 0.0,
                 dh_c: 1.0,
                 inv_dh_c: 1.0,
+                n_coarse: 0.0,
                 intervals: Intervals::default(),
             };
         }
@@ -249,6 +252,7 @@ impl CoefficientTable {
             h_split,
             dh_c,
             inv_dh_c: 1.0 / dh_c,
+            n_coarse: (intervals.ht.len() - n_fine) as f64,
             intervals,
         }
     }
@@ -351,7 +355,8 @@ impl CoefficientTable {
             if x < 0.0 {
                 return None;
             }
-            i = x as usize;
+            // SAFETY: 0 ≤ x < n_fine + 1 here (h < h_split), finite and in range of usize.
+            i = unsafe { x.to_int_unchecked::<usize>() };
             t = x - i as f64;
             // (Round-off may put h just below h_split at x = n_fine: the coarse part's start.)
             fine = i < self.n_fine;
@@ -360,10 +365,11 @@ impl CoefficientTable {
             let x = (h - self.h_split) * self.inv_dh_c;
             // Round-off below h_split (NaN stays NaN and falls out below).
             let x = if x < 0.0 { 0.0 } else { x };
-            if x.is_nan() || x >= (self.intervals.ht.len() - self.n_fine) as f64 {
+            if x.is_nan() || x >= self.n_coarse {
                 return None;
             }
-            let j = x as usize;
+            // SAFETY: 0 ≤ x < n_coarse here, finite and in range of usize.
+            let j = unsafe { x.to_int_unchecked::<usize>() };
             (i, t, dh, inv_dh) = (self.n_fine + j, x - j as f64, self.dh_c, self.inv_dh_c);
         }
         // Cubic Hermite basis and its derivative.

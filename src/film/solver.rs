@@ -1503,33 +1503,60 @@ impl FilmSolver {
         let mut scale = 0.0f64;
         let pp = |x: f64| x.max(0.0);
         let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
+        // Column by column on slices (no index arithmetic or bounds checks per cell); every
+        // cell receives the same terms in the same order as a cell-by-cell loop.
         for j in 0..nc {
-            let jp = (j + 1) % nc;
+            let jp = if j + 1 == nc { 0 } else { j + 1 };
+            let (uc, ud) = (&u[j * nz..(j + 1) * nz], &u[jp * nz..(jp + 1) * nz]);
+            let (tt, aa) = (
+                &self.t_th[j * nz..(j + 1) * nz],
+                &self.a_th[j * nz..(j + 1) * nz],
+            );
+            let (rc, rd) = if jp > j {
+                let (lo, hi) = res.split_at_mut(jp * nz);
+                (&mut lo[j * nz..], &mut hi[..nz])
+            } else {
+                let (lo, hi) = res.split_at_mut(j * nz);
+                (&mut hi[..nz], &mut lo[jp * nz..(jp + 1) * nz])
+            };
             for k in 0..nz {
-                let c = j * nz + k;
-                let d = jp * nz + k;
-                let flux = self.t_th[c] * (pp(u[c]) - pp(u[d])) + self.a_th[c] * th(u[c]);
-                res[c] += flux;
-                res[d] -= flux;
-                scale = scale.max(self.t_th[c] * pp(u[c]).max(pp(u[d])) + self.a_th[c]);
+                let (pc, pd) = (pp(uc[k]), pp(ud[k]));
+                let flux = tt[k] * (pc - pd) + aa[k] * th(uc[k]);
+                rc[k] += flux;
+                rd[k] -= flux;
+                scale = scale.max(tt[k] * pc.max(pd) + aa[k]);
             }
-            let base = j * (nz + 1);
-            let c0 = j * nz;
-            res[c0] += self.t_z[base] * pp(u[c0]);
-            let cl = c0 + nz - 1;
-            res[cl] += self.t_z[base + nz] * pp(u[cl]);
+            let tz = &self.t_z[j * (nz + 1)..(j + 1) * (nz + 1)];
+            let rc = &mut rc[..nz];
+            rc[0] += tz[0] * pp(uc[0]);
+            rc[nz - 1] += tz[nz] * pp(uc[nz - 1]);
             for kf in 1..nz {
-                let lo = c0 + kf - 1;
-                let flux = self.t_z[base + kf] * (pp(u[lo]) - pp(u[lo + 1]));
-                res[lo] += flux;
-                res[lo + 1] -= flux;
+                let flux = tz[kf] * (pp(uc[kf - 1]) - pp(uc[kf]));
+                rc[kf - 1] += flux;
+                rc[kf] -= flux;
             }
         }
         if let Some(tr) = &self.transient {
             let beta = 2.0 * self.d_theta * self.d_zeta / (self.omega_ref * tr.dt_s);
-            for c in 0..res.len() {
-                res[c] += beta * (tr.a0() * th(u[c]) * self.ht_cell[c] - tr.history(c));
-                scale = scale.max(beta * self.ht_cell[c]);
+            let a0 = tr.a0();
+            let ht = &self.ht_cell[..res.len()];
+            let m1 = &tr.mass_prev[..res.len()];
+            // (The old-level part as in `Transient::history`, hoisted out of the loop.)
+            match (&tr.mass_prev2, tr.bdf2) {
+                (Some((m2, _)), true) => {
+                    let m2 = &m2[..res.len()];
+                    for c in 0..res.len() {
+                        let hist = 2.0 * m1[c] - 0.5 * m2[c];
+                        res[c] += beta * (a0 * th(u[c]) * ht[c] - hist);
+                        scale = scale.max(beta * ht[c]);
+                    }
+                }
+                _ => {
+                    for c in 0..res.len() {
+                        res[c] += beta * (a0 * th(u[c]) * ht[c] - m1[c]);
+                        scale = scale.max(beta * ht[c]);
+                    }
+                }
             }
         }
         let mut rmax = 0.0f64;
