@@ -294,6 +294,8 @@ impl BandLu {
     #[inline(always)]
     fn substitute_sized(&self, b: &mut [f64], k: usize) {
         match self.nz {
+            4 => self.substitute::<4>(b, k),
+            6 => self.substitute::<6>(b, k),
             8 => self.substitute::<8>(b, k),
             12 => self.substitute::<12>(b, k),
             16 => self.substitute::<16>(b, k),
@@ -552,11 +554,13 @@ unsafe fn eliminate_avx2(p: Parts<'_>) -> Result<(), BandRefusal> {
 }
 
 /// [`eliminate`] with its vectors of length n_axial fixed at compile time for the grids in
-/// use (fully unrolled: no loop or remainder per axpy; 22 % fewer instructions on 24 × 240,
-/// BENCHMARKS.md session 20).
+/// use, full grids and mirror halves (fully unrolled: no loop or remainder per axpy; 22 % fewer
+/// instructions on 24 × 240, BENCHMARKS.md session 20).
 #[inline(always)]
 fn eliminate_sized(p: Parts<'_>) -> Result<(), BandRefusal> {
     match p.nz {
+        4 => eliminate::<4>(p),
+        6 => eliminate::<6>(p),
         8 => eliminate::<8>(p),
         12 => eliminate::<12>(p),
         16 => eliminate::<16>(p),
@@ -927,7 +931,8 @@ mod tests {
         // smallest ring (three columns of cells); without a fully cavitated column (the ring
         // cut at its end), with a cavitated sector (cut inside it, wherever it lies), and with
         // a feed groove across the width (the border, leaving a pure band).
-        // Every n_axial with an unrolled kernel (8, 12, 16, 24, 32) and some without.
+        // Every n_axial with an unrolled kernel (4, 6, 8, 12, 16, 24, 32: the mirror halves
+        // of 8 × 64 and 12 × 120 have 4 and 6) and some without.
         for (nz, nc) in [
             (12, 240),
             (24, 240),
@@ -935,6 +940,8 @@ mod tests {
             (16, 40),
             (32, 12),
             (4, 64),
+            (6, 120),
+            (5, 20),
             (3, 3),
             (1, 7),
         ] {
