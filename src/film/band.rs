@@ -653,10 +653,10 @@ fn eliminate<const N: usize>(p: Parts<'_>) -> Result<(), BandRefusal> {
             for (b, &u) in upper_right.iter().enumerate() {
                 right_t[b * m + i] = u;
             }
-            // The rank-one update column by column: column j = i+1+d loses U(i, j)·L(·, i) on rows
-            // i+1..=last (contiguous). Entry by entry the same products and sums as a row-wise
-            // update, in the same order over pivots: the factors are bit-identical to it. A zero
-            // U(i, j) skips the column (whole cavitated regions, predictably).
+            // The rank-one update column by column: column j = i+1+d loses U(i, j)·L(·, i) on
+            // rows i+1..=last (contiguous). Entry by entry the same products and sums as a
+            // row-wise update, in the same order over pivots: the factors are bit-identical to
+            // it. A zero U(i, j) skips the column (whole cavitated regions, predictably).
             for (d, &u) in urow[..len].iter().enumerate() {
                 if u != 0.0 {
                     let start = (iw + 1 + d) * w + nz - d;
