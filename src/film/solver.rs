@@ -2451,14 +2451,18 @@ impl FilmSolver {
         let mut rhs = std::mem::take(&mut self.rhs);
         // dh/ds at a point (cos, sin, z) for s = ex, ey, γx, γy.
         let dh = |cs: f64, sn: f64, z: f64, s: usize| [-cs, -sn, -z * cs, -z * sn][s];
-        self.derivative_rhs(
-            &mut rhs,
-            first,
-            ncols,
-            |j, k, s| dh(self.cos_f[j], self.sin_f[j], self.z_c[k], s),
-            |j, kf, s| dh(self.cos_c[j], self.sin_c[j], self.z_f[kf], s),
-            |j, k, s| dh(self.cos_c[j], self.sin_c[j], self.z_c[k], s),
-        );
+        let dh_th = |j: usize, k: usize, s: usize| dh(self.cos_f[j], self.sin_f[j], self.z_c[k], s);
+        let dh_z =
+            |j: usize, kf: usize, s: usize| dh(self.cos_c[j], self.sin_c[j], self.z_f[kf], s);
+        let dh_cell =
+            |j: usize, k: usize, s: usize| dh(self.cos_c[j], self.sin_c[j], self.z_c[k], s);
+        // The column count fixed where the steps use it (2 aligned, 4 tilted): the loop over
+        // the columns unrolls and each closure computes only its own derivative.
+        match ncols {
+            2 => self.derivative_rhs::<2>(&mut rhs, first, ncols, dh_th, dh_z, dh_cell),
+            4 => self.derivative_rhs::<4>(&mut rhs, first, ncols, dh_th, dh_z, dh_cell),
+            _ => self.derivative_rhs::<0>(&mut rhs, first, ncols, dh_th, dh_z, dh_cell),
+        }
         self.rhs = rhs;
     }
 
@@ -2469,7 +2473,7 @@ impl FilmSolver {
         let (nz, nc) = (self.nz, self.problem.grid.n_circ);
         let n = nz * nc;
         let mut rhs = std::mem::take(&mut self.rhs);
-        self.derivative_rhs(
+        self.derivative_rhs::<0>(
             &mut rhs,
             first,
             ncols,
@@ -2492,7 +2496,8 @@ impl FilmSolver {
     /// −∂R/∂(gap) applied to a gap perturbation given per θ-face (`dh_th(j, k, s)`: the face
     /// j+½ of row k), per axial face (`dh_z(j, kf, s)`) and per cell (`dh_cell`, the storage
     /// term), for columns s < `ncols`, written into `rhs` columns `first..`; zero in feed cells.
-    fn derivative_rhs(
+    /// `NC` is `ncols` when the caller fixed it at compile time, else 0.
+    fn derivative_rhs<const NC: usize>(
         &self,
         rhs: &mut [f64],
         first: usize,
@@ -2501,6 +2506,7 @@ impl FilmSolver {
         dh_z: impl Fn(usize, usize, usize) -> f64,
         dh_cell: impl Fn(usize, usize, usize) -> f64,
     ) {
+        let ncols = if NC != 0 { NC } else { ncols };
         let (nz, nc) = (self.nz, self.problem.grid.n_circ);
         let n = nz * nc;
         let pp = |x: f64| x.max(0.0);

@@ -203,7 +203,7 @@ impl FilmSolver {
             self.linear_solve(2, SolveAccuracy::Stale)?;
             du[n..].copy_from_slice(&self.rhs[..2 * n]);
             // Condensed force balance.
-            let (f_a, k4) = self.load_linearization(&du, 2);
+            let (f_a, k4) = self.load_linearization::<2>(&du);
             let k = [[k4[0][0], k4[0][1]], [k4[1][0], k4[1][1]]];
             k_film = k;
             let rhs = [w[0] - fi[0] - f[0] - f_a[0], w[1] - fi[1] - f[1] - f_a[1]];
@@ -306,9 +306,12 @@ impl FilmSolver {
     }
 
     /// The load change F_u·a of the film update `a` (column 0 of `du`) and the condensed
-    /// stiffness K_s + F_u·B of the first `ncols` state columns (1..=ncols of `du`: e_x, e_y,
+    /// stiffness K_s + F_u·B of the first `NC` state columns (1..=NC of `du`: e_x, e_y,
     /// γ_x, γ_y), from the current branch of every cell; rows as [`Self::total_load`].
-    fn load_linearization(&self, du: &[f64], ncols: usize) -> ([f64; 4], [[f64; 4]; 4]) {
+    /// `NC` is fixed at compile time (0, 2 or 4 at the call sites), so that the loops over the
+    /// columns unroll.
+    fn load_linearization<const NC: usize>(&self, du: &[f64]) -> ([f64; 4], [[f64; 4]; 4]) {
+        let ncols = NC;
         let (nz, nc) = (self.nz, self.problem.grid.n_circ);
         let n = nz * nc;
         let da = self.cell_area_m2();
@@ -492,7 +495,7 @@ impl FilmSolver {
         let lin_tol = (0.1 * film_tolerance / rel.max(1e-300)).clamp(1e-10, 1e-2);
         self.linear_solve(1, SolveAccuracy::Relative(lin_tol))?;
         self.coupled_du[..n].copy_from_slice(&self.rhs[..n]);
-        let (load_change, _) = self.load_linearization(&self.coupled_du, 0);
+        let (load_change, _) = self.load_linearization::<0>(&self.coupled_du);
         lin.load_change = load_change;
         Ok(())
     }
@@ -508,7 +511,7 @@ impl FilmSolver {
         self.linear_solve(4, SolveAccuracy::Stale)?;
         self.coupled_du[n..].copy_from_slice(&self.rhs[..4 * n]);
         self.coupled_responses = true;
-        let (_, stiffness) = self.load_linearization(&self.coupled_du, 4);
+        let (_, stiffness) = self.load_linearization::<4>(&self.coupled_du);
         self.coupled_stiffness = Some(stiffness);
         Ok(stiffness)
     }
