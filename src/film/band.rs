@@ -725,11 +725,7 @@ fn interior_pivot<const N: usize>(
         urow[d] = u;
         upper_t[d * N + N - 1 - d] = u;
         if u != 0.0 {
-            let y: &mut [f64; N] = (&mut cols[p + 1..p + 1 + N]).try_into().unwrap();
-            let a = -u;
-            for k in 0..N {
-                y[k] += a * lc[k];
-            }
+            axpy_fixed::<N>(&mut cols[p + 1..p + 1 + N], -u, &lc);
         }
     }
     // Rows above `right_first` have no border entries, nor gain any (and the substitution
@@ -743,11 +739,7 @@ fn interior_pivot<const N: usize>(
         for d in 0..N {
             let l = lc[d];
             if l != 0.0 {
-                let y: &mut [f64; N] = (&mut rtail[d * N..(d + 1) * N]).try_into().unwrap();
-                let a = -l;
-                for k in 0..N {
-                    y[k] += a * ur[k];
-                }
+                axpy_fixed::<N>(&mut rtail[d * N..(d + 1) * N], -l, &ur);
             }
         }
     }
@@ -776,10 +768,7 @@ fn axpy_fixed<const N: usize>(y: &mut [f64], a: f64, x: &[f64]) {
 #[inline(always)]
 fn axpy_n<const N: usize>(y: &mut [f64], a: f64, x: &[f64]) {
     if N != 0 && y.len() == N && x.len() == N {
-        let (y, x): (&mut [f64; N], &[f64; N]) = (y.try_into().unwrap(), x.try_into().unwrap());
-        for k in 0..N {
-            y[k] += a * x[k];
-        }
+        axpy_fixed::<N>(y, a, x);
     } else {
         axpy(y, a, x);
     }

@@ -142,7 +142,7 @@ impl Transient {
     /// The old-level part of the discrete time derivative of cell c (times Δt).
     fn history(&self, c: usize) -> f64 {
         match (&self.mass_prev2, self.bdf2) {
-            (Some((m2, _)), true) => 2.0 * self.mass_prev[c] - 0.5 * m2[c],
+            (Some((m2, _)), true) => bdf2_old_level(self.mass_prev[c], m2[c]),
             _ => self.mass_prev[c],
         }
     }
@@ -1541,12 +1541,12 @@ impl FilmSolver {
             let a0 = tr.a0();
             let ht = &self.ht_cell[..res.len()];
             let m1 = &tr.mass_prev[..res.len()];
-            // (The old-level part as in `Transient::history`, hoisted out of the loop.)
+            // (`Transient::history` with its match hoisted out of the loop.)
             match (&tr.mass_prev2, tr.bdf2) {
                 (Some((m2, _)), true) => {
                     let m2 = &m2[..res.len()];
                     for c in 0..res.len() {
-                        let hist = 2.0 * m1[c] - 0.5 * m2[c];
+                        let hist = bdf2_old_level(m1[c], m2[c]);
                         res[c] += beta * (a0 * th(u[c]) * ht[c] - hist);
                         scale = scale.max(beta * ht[c]);
                     }
@@ -2577,6 +2577,13 @@ impl FilmSolver {
     pub fn reference_pressure_pa(&self) -> f64 {
         self.p_ref
     }
+}
+
+/// The old-level part of BDF2's discrete derivative (times Δt), 2·m_n − m_{n−1}/2, from the last
+/// two accepted levels of a cell.
+#[inline(always)]
+fn bdf2_old_level(m_n: f64, m_nm1: f64) -> f64 {
+    2.0 * m_n - 0.5 * m_nm1
 }
 
 /// a − b over the journal state [e_x, e_y, γ_x, γ_y].
