@@ -185,6 +185,97 @@ fn support_forces_balance_pin_forces_less_shaft_inertia_at_every_step() {
     assert!(r.periodic);
 }
 
+/// A linear spring whose journal may not leave a circle of `limit_m` (its admissible
+/// region), as a film's journal may not run more than 2σ into the asperities: a load beyond
+/// k·limit cannot be carried.
+struct Stop {
+    spring: LinearSupport,
+    limit_m: f64,
+}
+
+impl lubeopt::crank_train::JournalSupport for Stop {
+    type Checkpoint = ();
+    fn rest_position(&mut self, load_n: [f64; 2]) -> lubeopt::film::JournalState {
+        let rest = self.spring.rest_position(load_n);
+        self.admissible(rest)
+    }
+    fn start(
+        &mut self,
+        s: &lubeopt::film::JournalState,
+        dt_s: f64,
+    ) -> Result<(), lubeopt::film::FilmError> {
+        self.spring.start(s, dt_s)
+    }
+    fn respond(
+        &mut self,
+        s: &lubeopt::film::JournalState,
+    ) -> Result<lubeopt::film::FilmSolution, lubeopt::film::FilmError> {
+        self.spring.respond(s)
+    }
+    fn accept(&mut self) {}
+    fn set_time_step(&mut self, _dt_s: f64) -> Result<(), lubeopt::film::FilmError> {
+        Ok(())
+    }
+    fn checkpoint(&self) -> Self::Checkpoint {}
+    fn restore(&mut self, _checkpoint: &Self::Checkpoint) {}
+    fn admissible(&self, s: lubeopt::film::JournalState) -> lubeopt::film::JournalState {
+        let e = s.ex_m.hypot(s.ey_m);
+        if e <= self.limit_m {
+            return s;
+        }
+        lubeopt::film::JournalState {
+            ex_m: s.ex_m * self.limit_m / e,
+            ey_m: s.ey_m * self.limit_m / e,
+            ..s
+        }
+    }
+    fn clearance_and_width_m(&self) -> (f64, f64) {
+        self.spring.clearance_and_width_m()
+    }
+}
+
+#[test]
+fn a_load_past_a_supports_limit_fails_and_names_the_bearing() {
+    // Springs of 1e10 N/m carry the ~1e5 N pin loads at ~10 µm; MB4's journal may not leave
+    // 1 µm, so its share cannot be carried: the step stalls, and says which bearing the
+    // Newton step pushed past its limit (the others are free).
+    let omega = 1900.0 * PI / 30.0;
+    let (_, reduced) = shaft(false, 4);
+    let mut sup: Vec<Stop> = springs(1e10, 0.0)
+        .into_iter()
+        .enumerate()
+        .map(|(j, spring)| Stop {
+            spring,
+            limit_m: if j == 3 { 1e-6 } else { 1.0 },
+        })
+        .collect();
+    let e = run_crank_train(
+        &reduced,
+        &mut sup,
+        &fixed_pins,
+        omega,
+        quasi_static(10.0, 2),
+        |_| {},
+    )
+    .expect_err("MB4 cannot carry its load");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("main bearing 4 past the contact limit"),
+        "{msg}"
+    );
+    // The same springs without the stop carry it (the failure is the limit's).
+    let mut free = springs(1e10, 0.0);
+    assert!(run_crank_train(
+        &reduced,
+        &mut free,
+        &fixed_pins,
+        omega,
+        quasi_static(10.0, 2),
+        |_| {}
+    )
+    .is_ok());
+}
+
 /// Pin forces at a crank angle.
 type Pins = Box<dyn Fn(f64) -> Vec<[f64; 2]> + Sync>;
 

@@ -456,6 +456,25 @@ impl Train<'_> {
     }
 
     /// Keeps every journal's state admissible for its support.
+    /// The bearings (1-based) whose journal state in `qb` lies outside their admissible
+    /// region ([`JournalSupport::admissible`]).
+    fn outside_admissible<S: JournalSupport>(
+        &self,
+        supports: &[S],
+        qb: &DVector<f64>,
+    ) -> Vec<usize> {
+        self.maps
+            .iter()
+            .zip(supports)
+            .enumerate()
+            .filter(|(_, (m, s))| {
+                let st = m.state(qb);
+                s.admissible(st) != st
+            })
+            .map(|(j, _)| j + 1)
+            .collect()
+    }
+
     fn clamp<S: JournalSupport>(&self, supports: &[S], qb: &mut DVector<f64>) {
         for (m, s) in self.maps.iter().zip(supports) {
             let st = m.state(qb);
@@ -822,6 +841,9 @@ impl Train<'_> {
                 }
             }
             // Backtracking: accept the first step length that lowers the residual.
+            // The journals that the full step would push past their admissible region (into
+            // the asperities beyond the contact model's limit), for the message if it stalls.
+            let pushed_out = self.outside_admissible(supports, &(&qb + &dq * lambda));
             loop {
                 let mut trial = &qb + &dq * lambda;
                 self.clamp(supports, &mut trial);
@@ -842,9 +864,22 @@ impl Train<'_> {
                 }
                 lambda *= 0.5;
                 if lambda < 1e-3 {
+                    let limit = if pushed_out.is_empty() {
+                        String::new()
+                    } else {
+                        format!(
+                            "; the step pushes main bearing {} past the contact limit (a rough \
+                             film at most 2σ into the asperities, a smooth one inside ε = 0.99): \
+                             the load needs more contact than the mixed-lubrication model holds",
+                            pushed_out
+                                .iter()
+                                .map(|b| b.to_string())
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        )
+                    };
                     return Err(StepFailure::Stalled(format!(
-                        "no decrease of the residual along the Newton step (at {:.2e} of the tolerance)",
-                        norm
+                        "no decrease of the residual along the Newton step (at {norm:.2e} of the tolerance){limit}"
                     )));
                 }
             }
