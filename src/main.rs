@@ -107,6 +107,33 @@ struct OptimizeArgs {
     /// study's `[optimize] confirm`).
     #[arg(long)]
     confirm: Option<usize>,
+    /// Override the study's main-bearing load model for every evaluation: `determinate` or
+    /// `coupled` (the flexible crankshaft on the seven films). When it changes the study's, the
+    /// default output folder is results/<study>-<model>/.
+    #[arg(long, value_enum)]
+    load_model: Option<LoadModelArg>,
+    /// Override the front's objective against friction: `min-h-min` (the worst film) or
+    /// `asperity-energy` (the wear proxy). When it changes the study's, the default output
+    /// folder gets `-wear` or `-h-min` appended (an archive holds one pair of objectives).
+    #[arg(long, value_enum)]
+    second_objective: Option<SecondObjectiveArg>,
+}
+
+/// The study's load model of a `--load-model` value.
+fn load_model(m: LoadModelArg) -> lubeopt::study::LoadModel {
+    match m {
+        LoadModelArg::Determinate => lubeopt::study::LoadModel::Determinate,
+        LoadModelArg::Coupled => lubeopt::study::LoadModel::Coupled,
+    }
+}
+
+/// `--second-objective` values.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum SecondObjectiveArg {
+    /// The worst cycle minimum film, maximised.
+    MinHMin,
+    /// The endurance-weighted asperity friction energy (wear proxy), minimised.
+    AsperityEnergy,
 }
 
 #[derive(clap::Args)]
@@ -1008,10 +1035,7 @@ fn run_study(a: &RunArgs) -> Result<()> {
         .map_err(|e| bad(e.to_string()))?,
     };
     if let Some(m) = a.load_model {
-        study.numerics.load_model = match m {
-            LoadModelArg::Determinate => lubeopt::study::LoadModel::Determinate,
-            LoadModelArg::Coupled => lubeopt::study::LoadModel::Coupled,
-        };
+        study.numerics.load_model = load_model(m);
     }
     let mut settings = RunSettings::of(&study);
     if let Some(g) = &a.grid {
@@ -1257,19 +1281,47 @@ fn run_study(a: &RunArgs) -> Result<()> {
 
 fn optimize_study(a: &OptimizeArgs) -> Result<()> {
     use lubeopt::study::design::load_optimization_study;
+    use lubeopt::study::design::SecondObjective;
     use lubeopt::study::optimization::{optimize, write_outputs, OptimizeOptions, Stage};
-    let study = load_optimization_study(a.study.as_deref()).map_err(|e| bad(e.to_string()))?;
-    let spec = study.optimize.clone().ok_or_else(|| {
+    let mut study = load_optimization_study(a.study.as_deref()).map_err(|e| bad(e.to_string()))?;
+    let mut spec = study.optimize.clone().ok_or_else(|| {
         bad(format!(
             "{}: no [optimize] section (design variables, limits)",
             study.origin.display()
         ))
     })?;
+    // Overrides that change what the archive holds also change the default output folder,
+    // so that a run with them never replaces the study's own results.
+    let mut folder = study.name.clone();
+    if let Some(m) = a.load_model {
+        let model = load_model(m);
+        if model != study.numerics.load_model {
+            folder.push_str(match model {
+                lubeopt::study::LoadModel::Determinate => "-determinate",
+                lubeopt::study::LoadModel::Coupled => "-coupled",
+            });
+            study.numerics.load_model = model;
+        }
+    }
+    if let Some(o) = a.second_objective {
+        let second = match o {
+            SecondObjectiveArg::MinHMin => SecondObjective::MinHMin,
+            SecondObjectiveArg::AsperityEnergy => SecondObjective::AsperityEnergy,
+        };
+        if second != spec.second_objective {
+            folder.push_str(match second {
+                SecondObjective::MinHMin => "-h-min",
+                SecondObjective::AsperityEnergy => "-wear",
+            });
+            spec.second_objective = second;
+        }
+    }
+    study.optimize = Some(spec.clone());
     let pool = thread_pool(a.threads)?;
     let out = a
         .out
         .clone()
-        .unwrap_or_else(|| std::path::Path::new("results").join(&study.name));
+        .unwrap_or_else(|| std::path::Path::new("results").join(&folder));
     let options = OptimizeOptions {
         max_evaluations: a.max_evaluations,
         seed: a.seed.unwrap_or(spec.seed),
@@ -1308,6 +1360,10 @@ fn optimize_study(a: &OptimizeArgs) -> Result<()> {
             lubeopt::study::optimization::OptimizationError::Optimize(
                 lubeopt::optimize::OptimizeError::BadSettings { .. },
             ) => bad(format!("optimizer: {e}")),
+            // The output folder's archive is of another layout: a user input, nothing written.
+            lubeopt::study::optimization::OptimizationError::Optimize(
+                lubeopt::optimize::OptimizeError::HeaderMismatch { .. },
+            ) => bad(e.to_string()),
             other => anyhow::anyhow!(other),
         })?;
     bar.finish_and_clear();
@@ -1326,8 +1382,11 @@ fn optimize_study(a: &OptimizeArgs) -> Result<()> {
     );
     for d in outcome.front.iter().take(5) {
         println!(
-            "  {:?}  friction {:>8.1} W  worst h_min {:>6.3} µm",
-            d.x, d.figures.friction_power_w, d.figures.min_h_min_um
+            "  {:?}  friction {:>8.1} W  worst h_min {:>6.3} µm  wear proxy {:.4} kJ/h",
+            d.x,
+            d.figures.friction_power_w,
+            d.figures.min_h_min_um,
+            d.figures.asperity_energy_kj_per_h
         );
     }
     Ok(())

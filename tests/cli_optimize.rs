@@ -330,3 +330,111 @@ fn the_recommendation_is_checked_with_coupled_loads_when_asked() {
     optimize(&file, &out, "4");
     assert_eq!(rows(&out.join("evaluations.csv")).len(), evals.len());
 }
+
+/// Under coupled loads the tilted journals close every design's film at a bearing edge, so
+/// the study trades friction against the wear proxy instead, with the film limit relaxed to a
+/// mean-plane overlap: every evaluation runs the coupled crank train, archived as such, and
+/// the front is feasible and non-dominated in friction and asperity friction energy.
+#[test]
+fn a_coupled_study_trades_friction_against_the_wear_proxy() {
+    let dir = tmp("coupled-wear");
+    let file = dir.join("tiny.toml");
+    let text = study()
+        .replace("min_h_min_um = 2.0", "min_h_min_um = -2.0")
+        .replace(
+            "max_p_max_mpa = 250.0",
+            "max_p_max_mpa = 2000.0\nmax_asperity_energy_kj_per_h = 8.0",
+        )
+        .replace("refine_iterations = 3", "refine_iterations = 0");
+    std::fs::write(&file, text).unwrap();
+    // The overrides on the command line, and the output folder they imply.
+    let run = |extra: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_lubeopt"))
+            .current_dir(&dir)
+            .args(["optimize", "tiny.toml", "--max-evaluations", "4"])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let o = run(&[
+        "--load-model",
+        "coupled",
+        "--second-objective",
+        "asperity-energy",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = dir.join("results").join("tiny-opt-coupled-wear");
+    let archive = out.join("evaluations.csv");
+    let header = std::fs::read_to_string(&archive).unwrap();
+    assert!(
+        header.starts_with(
+            "id,clearance_um,roughness_um,friction_power_w,asperity_energy_kj_per_h,h_min_margin_um"
+        ),
+        "{header}"
+    );
+    let evals = rows(&archive);
+    assert!(evals.len() >= 4);
+    for r in &evals {
+        assert!(r["fidelity"].starts_with("8x64@8deg coupled #"), "{r:?}");
+    }
+    let num = |r: &HashMap<String, String>, k: &str| -> f64 { r[k].parse().unwrap() };
+    // Seed 7 finds feasible designs here (three on the front when this was written).
+    let front = rows(&out.join("pareto.csv"));
+    assert!(!front.is_empty(), "no feasible design");
+    for r in &front {
+        assert_eq!(r["feasible"], "true");
+        assert!(num(r, "asperity_energy_kj_per_h") <= 8.0, "{r:?}");
+        assert!(r["fidelity"].contains(" coupled #"), "{r:?}");
+    }
+    // Non-dominated among the feasible archive rows: none has both less friction and less
+    // wear (the archive's own objective columns).
+    let feasible: Vec<(f64, f64)> = evals
+        .iter()
+        .filter(|r| {
+            r["status"] == "ok"
+                && [
+                    "h_min_margin_um",
+                    "p_max_margin_mpa",
+                    "asperity_energy_margin_kj_per_h",
+                ]
+                .iter()
+                .all(|m| num(r, m) >= 0.0)
+        })
+        .map(|r| {
+            (
+                num(r, "friction_power_w"),
+                num(r, "asperity_energy_kj_per_h"),
+            )
+        })
+        .collect();
+    for r in &front {
+        let a = (
+            num(r, "friction_power_w"),
+            num(r, "asperity_energy_kj_per_h"),
+        );
+        for b in &feasible {
+            let dominates = b.0 <= a.0 && b.1 <= a.1 && (b.0 < a.0 || b.1 < a.1);
+            assert!(!dominates, "{b:?} dominates {a:?}");
+        }
+    }
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("the wear proxy"), "{report}");
+    assert!(report.contains("flexible crankshaft"), "{report}");
+    assert!(out.join("pareto.svg").is_file());
+    // The same folder with the other objective: refused (exit 2) before anything is
+    // simulated, and the archive is left as it was.
+    let before = std::fs::read(&archive).unwrap();
+    let o = run(&["--load-model", "coupled", "--out", out.to_str().unwrap()]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let msg = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        msg.contains("header does not match") && msg.contains("--out"),
+        "{msg}"
+    );
+    assert_eq!(std::fs::read(&archive).unwrap(), before);
+}

@@ -340,7 +340,7 @@ pub enum OptimizeError {
         source: csv::Error,
     },
     /// An archive's header is not the expected one.
-    #[error("archive {path}: header does not match: expected [{}], found [{}]", expected.join(","), found.join(","))]
+    #[error("archive {path}: header does not match: expected [{}], found [{}] (written for another design space or pair of objectives: give another --out)", expected.join(","), found.join(","))]
     HeaderMismatch {
         /// File involved.
         path: PathBuf,

@@ -3,11 +3,12 @@
 //! (every operating condition, all main bearings, endurance-weighted), and the outputs
 //! (archive, Pareto set, plot, report).
 //!
-//! Objectives: endurance-weighted friction power (hydraulic + asperity, minimised) and the
-//! worst-case minimum film over all bearings and conditions (maximised, so −h_min is
-//! minimised). Constraints (margins ≥ 0): h_min ≥ `min_h_min_um`, p_max ≤ `max_p_max_mpa`.
-//! Variables so far: one radial clearance for all main bearings and the composite roughness;
-//! the oil grade parameters are not yet design variables (the oil is the case's).
+//! Objectives: endurance-weighted friction power (hydraulic + asperity, minimised) against
+//! either the worst-case minimum film over all bearings and conditions (maximised, so −h_min
+//! is minimised; the default) or the endurance-weighted asperity friction energy, the wear
+//! proxy (minimised), as [`OptimizeSpec::second_objective`] chooses. Constraints (margins
+//! ≥ 0): h_min ≥ `min_h_min_um`, p_max ≤ `max_p_max_mpa`, and the optional wear-proxy and
+//! h_min/σ limits.
 
 use super::run::{run_condition, RunSettings};
 use super::{parse_grid, DesignOverrides, Study, StudyError};
@@ -220,6 +221,75 @@ pub struct OptimizeSpec {
     /// shows how its figures move under the coupled loads; the recommendation does not change.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub coupled_check: bool,
+    /// The Pareto front's objective against friction: `min_h_min` (the worst minimum film,
+    /// maximised; the default) or `asperity_energy` (the endurance-weighted asperity friction
+    /// energy, the wear proxy, minimised). Under coupled loads a tilted journal closes its film
+    /// at the bearing edge for every design, and the wear proxy then tells designs apart where
+    /// the film does not.
+    #[serde(default, skip_serializing_if = "SecondObjective::is_default")]
+    pub second_objective: SecondObjective,
+}
+
+/// The second objective of `lubeopt optimize` (the first is friction power).
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum SecondObjective {
+    /// The worst cycle minimum film over bearings and conditions, maximised.
+    #[default]
+    MinHMin,
+    /// The endurance-weighted asperity friction energy (wear proxy), minimised.
+    AsperityEnergy,
+}
+
+impl SecondObjective {
+    fn is_default(&self) -> bool {
+        *self == Self::MinHMin
+    }
+
+    /// Its archive column: the minimised quantity, unit in the name.
+    pub fn column(self) -> &'static str {
+        match self {
+            Self::MinHMin => "neg_min_h_min_um",
+            Self::AsperityEnergy => "asperity_energy_kj_per_h",
+        }
+    }
+
+    /// Its value as minimised (−h_min in µm, or the energy in kJ/h).
+    pub fn minimised(self, f: &DesignFigures) -> f64 {
+        match self {
+            Self::MinHMin => -f.min_h_min_um,
+            Self::AsperityEnergy => f.asperity_energy_kj_per_h,
+        }
+    }
+
+    /// Its figure as reported (h_min in µm, or the energy in kJ/h).
+    pub fn figure(self, f: &DesignFigures) -> f64 {
+        match self {
+            Self::MinHMin => f.min_h_min_um,
+            Self::AsperityEnergy => f.asperity_energy_kj_per_h,
+        }
+    }
+
+    /// Plot axis and report wording.
+    pub fn axis(self) -> &'static str {
+        match self {
+            Self::MinHMin => "worst min h_min over bearings and conditions (µm)",
+            Self::AsperityEnergy => "endurance-weighted asperity friction energy (kJ/h)",
+        }
+    }
+
+    /// What it is, in a sentence of the report, for `bearings` main bearings and
+    /// `conditions` operating conditions.
+    pub fn description(self, bearings: usize, conditions: usize) -> String {
+        match self {
+            Self::MinHMin => format!(
+                "the worst cycle minimum film over all {bearings} main bearings and {conditions} conditions (maximise)"
+            ),
+            Self::AsperityEnergy => format!(
+                "the wear proxy: the asperity friction energy of all {bearings} main bearings, endurance-weighted over the {conditions} conditions (minimise)"
+            ),
+        }
+    }
 }
 
 /// The local refinement method of `lubeopt optimize`.
@@ -232,6 +302,9 @@ pub enum RefineMethod {
     /// SQP with clarabel QP subproblems and finite-difference gradients.
     Sqp,
 }
+
+/// Lowest accepted `min_h_min_um`, µm (a negative limit is a mean-plane overlap).
+const MIN_H_MIN_LIMIT_UM: f64 = -10.0;
 
 fn default_refine_fd_step() -> f64 {
     0.02
@@ -258,8 +331,13 @@ pub fn variable_columns(spec: &OptimizeSpec) -> Vec<String> {
     spec.variables.iter().map(|v| v.name.clone()).collect()
 }
 
-/// Objective columns.
-pub const OBJECTIVES: [&str; 2] = ["friction_power_w", "neg_min_h_min_um"];
+/// Objective columns of a design space: friction, then its second objective.
+pub fn objective_columns(spec: &OptimizeSpec) -> Vec<String> {
+    vec![
+        "friction_power_w".to_string(),
+        spec.second_objective.column().to_string(),
+    ]
+}
 
 /// Margin columns of a design space: h_min and p_max always, then the optional limits.
 pub fn margin_columns(spec: &OptimizeSpec) -> Vec<String> {
@@ -283,6 +361,12 @@ impl OptimizeSpec {
                 v.upper = c.len().saturating_sub(1) as f64;
             }
         }
+    }
+
+    /// The two minimised objectives of a design's figures: friction power and the second
+    /// objective ([`SecondObjective::minimised`]).
+    pub fn objectives(&self, f: &DesignFigures) -> [f64; 2] {
+        [f.friction_power_w, self.second_objective.minimised(f)]
     }
 
     /// The quantity of variable `i` (validated names).
@@ -448,11 +532,15 @@ impl OptimizeSpec {
                 ));
             }
         }
-        if !(self.min_h_min_um.is_finite() && self.min_h_min_um >= 0.0) {
+        // A negative limit lets the mean surfaces overlap by that much (the mixed-lubrication
+        // model allows up to 2σ): for studies whose wear proxy, not the film, is to decide.
+        if !(self.min_h_min_um.is_finite() && self.min_h_min_um >= MIN_H_MIN_LIMIT_UM) {
             return Err(inv(
                 "optimize.min_h_min_um".into(),
                 self.min_h_min_um.to_string(),
-                ">= 0 µm",
+                &format!(
+                    ">= {MIN_H_MIN_LIMIT_UM} µm (below 0: a mean-plane overlap in mixed lubrication)"
+                ),
             ));
         }
         if !(self.max_p_max_mpa > 0.0 && self.max_p_max_mpa.is_finite()) {
@@ -573,7 +661,7 @@ impl OptimizeSpec {
             grid: parse_grid(g).expect("validated"),
             ..self.confirm_settings(study)
         };
-        let label = format!("{g}@{}deg #{}", settings.step_deg, study.model_key(self));
+        let label = self.label(g, settings.step_deg, study);
         Some((settings, label))
     }
 
@@ -591,24 +679,29 @@ impl OptimizeSpec {
             .confirm_grid
             .clone()
             .unwrap_or_else(|| study.numerics.grid.clone());
-        let label = format!(
-            "{grid}@{}deg coupled #{}",
-            settings.step_deg,
-            coupled.model_key(self)
-        );
+        let label = self.label(&grid, settings.step_deg, &coupled);
         Some((coupled, settings, label))
     }
 
     /// Fidelity label of the confirmation rows.
     pub fn confirm_fidelity(&self, study: &Study) -> String {
-        format!(
-            "{}@{}deg #{}",
-            self.confirm_grid
-                .clone()
-                .unwrap_or_else(|| study.numerics.grid.clone()),
-            self.confirm_settings(study).step_deg,
-            study.model_key(self)
-        )
+        let grid = self
+            .confirm_grid
+            .clone()
+            .unwrap_or_else(|| study.numerics.grid.clone());
+        self.label(&grid, self.confirm_settings(study).step_deg, study)
+    }
+
+    /// An archive fidelity label: grid, crank-angle step, `coupled` when the study's loads
+    /// come from the coupled crank train, and the [`Study::model_key`] of this space
+    /// (`8x64@8deg #1a2b3c4d`, `12x120@4deg coupled #5e6f7a8b`).
+    fn label(&self, grid: &str, step_deg: f64, study: &Study) -> String {
+        let coupled = if study.numerics.load_model == super::LoadModel::Coupled {
+            " coupled"
+        } else {
+            ""
+        };
+        format!("{grid}@{step_deg}deg{coupled} #{}", study.model_key(self))
     }
 
     /// Run settings of the exploration fidelity.
@@ -621,15 +714,9 @@ impl OptimizeSpec {
         }
     }
 
-    /// Fidelity label of the archive: grid, crank-angle step and the study's
-    /// [`Study::model_key`] for this space (`8x64@8deg #1a2b3c4d`).
+    /// Fidelity label of the exploration's archive rows (see `label`).
     pub fn fidelity(&self, study: &Study) -> String {
-        format!(
-            "{}@{}deg #{}",
-            self.grid,
-            self.step_deg,
-            study.model_key(self)
-        )
+        self.label(&self.grid, self.step_deg, study)
     }
 }
 
@@ -1019,7 +1106,7 @@ impl Problem for StudyProblem<'_> {
                 if let Ok(mut d) = self.details.lock() {
                     d.insert(key, f.clone());
                 }
-                Evaluation::ok(vec![f.friction_power_w, -f.min_h_min_um], margins)
+                Evaluation::ok(self.spec.objectives(&f).to_vec(), margins)
             }
             Err(reason) => Evaluation::failed(reason, 2, self.n_constraints()),
         };
@@ -1147,6 +1234,93 @@ mod tests {
             "[[optimize.variable]]\nname = \"clearance_mb7_um\"\nlower = 40.0\nupper = 60.0"
         )
         .is_ok());
+    }
+
+    /// Figures of a design whose film and wear proxy differ, to tell the objectives apart.
+    fn figures(h_um: f64, energy_kj_per_h: f64) -> DesignFigures {
+        DesignFigures {
+            friction_power_w: 2500.0,
+            hydraulic_power_w: 2499.0,
+            asperity_power_w: 1.0,
+            min_h_min_um: h_um,
+            max_p_max_mpa: 100.0,
+            asperity_energy_kj_per_h: energy_kj_per_h,
+            min_film_ratio: h_um / 0.5,
+            critical_bearing: 1,
+            critical_condition: "1900rpm".into(),
+            bearing_h_min_um: vec![h_um; 7],
+            bearing_condition: vec!["1900rpm".into(); 7],
+            grade: None,
+            kv100_mm2_s: 15.0,
+            hths_mpas: 4.0,
+        }
+    }
+
+    #[test]
+    fn the_second_objective_is_the_film_or_the_wear_proxy() {
+        let var = "[[optimize.variable]]\nname = \"clearance_um\"\nlower = 40.0\nupper = 60.0";
+        let f = figures(1.25, 3.5);
+        // Default: the worst film, maximised (−h_min minimised), in the archive's
+        // `neg_min_h_min_um` column.
+        let s = study(var).unwrap();
+        let spec = s.optimize.as_ref().unwrap();
+        assert_eq!(spec.second_objective, SecondObjective::MinHMin);
+        assert_eq!(
+            objective_columns(spec),
+            ["friction_power_w", "neg_min_h_min_um"]
+        );
+        assert_eq!(spec.objectives(&f), [2500.0, -1.25]);
+        // The wear proxy, minimised as it is.
+        let s = study(&format!("second_objective = \"asperity_energy\"\n{var}")).unwrap();
+        let spec = s.optimize.as_ref().unwrap();
+        assert_eq!(
+            objective_columns(spec),
+            ["friction_power_w", "asperity_energy_kj_per_h"]
+        );
+        assert_eq!(spec.objectives(&f), [2500.0, 3.5]);
+        // Neither objective changes what a design simulates: the same model key.
+        assert_eq!(s.model_key(spec), study(var).unwrap().model_key(spec));
+        // An unknown objective is a parse error that names the allowed ones.
+        let e = study(&format!("second_objective = \"wear\"\n{var}"))
+            .expect_err("an unknown objective");
+        let msg = e.to_string();
+        assert!(
+            msg.contains("min_h_min") && msg.contains("asperity_energy"),
+            "{msg}"
+        );
+    }
+
+    #[test]
+    fn a_negative_film_limit_is_an_overlap_down_to_ten_micrometres() {
+        let with = |h: &str| {
+            let text = format!(
+                "{DEFAULT_ENGINE_STUDY}\n[optimize]\ncase = \"15w40_t\"\nmin_h_min_um = {h}\nmax_p_max_mpa = 300.0\n\
+                 [[optimize.variable]]\nname = \"clearance_um\"\nlower = 40.0\nupper = 60.0"
+            );
+            Study::parse(&text, Path::new("o.toml"))
+        };
+        assert!(with("-2.0").is_ok());
+        assert!(with("-10.0").is_ok());
+        for bad in ["-10.5", "nan", "inf"] {
+            let e = with(bad).err().unwrap_or_else(|| panic!("accepted {bad}"));
+            assert_eq!(field(e), "optimize.min_h_min_um", "{bad}");
+        }
+    }
+
+    #[test]
+    fn coupled_studies_say_so_in_their_fidelity_labels() {
+        let mut s =
+            study("[[optimize.variable]]\nname = \"clearance_um\"\nlower = 40.0\nupper = 60.0")
+                .unwrap();
+        let spec = s.optimize.clone().unwrap();
+        let determinate = spec.fidelity(&s);
+        assert!(determinate.starts_with("8x64@8deg #"), "{determinate}");
+        s.numerics.load_model = crate::study::LoadModel::Coupled;
+        let coupled = spec.fidelity(&s);
+        assert!(coupled.starts_with("8x64@8deg coupled #"), "{coupled}");
+        // Another model, another key: the two never share archive rows.
+        assert_ne!(determinate[11..], coupled[19..]);
+        assert!(spec.confirm_fidelity(&s).contains(" coupled #"));
     }
 
     #[test]

@@ -1168,6 +1168,19 @@ mod tests {
         assert_eq!(opt.variables.len(), 3);
         // The grade variable's bounds are filled in: its choice indices.
         assert_eq!((opt.variables[0].lower, opt.variables[0].upper), (0.0, 4.0));
+        // The coupled study's design section appended to the default engine, as the README
+        // puts them together: friction against the wear proxy, the film limit an overlap.
+        let text = format!(
+            "{DEFAULT_ENGINE_STUDY}{}",
+            include_str!("../../studies/coupled-wear-optimize.toml")
+        );
+        let c = Study::parse(&text, Path::new("coupled-wear.toml")).unwrap();
+        let opt = c.optimize.as_ref().unwrap();
+        assert_eq!(
+            opt.second_objective,
+            design::SecondObjective::AsperityEnergy
+        );
+        assert!(opt.min_h_min_um < 0.0 && opt.max_asperity_energy_kj_per_h.is_some());
     }
 
     #[test]

@@ -9,8 +9,8 @@
 //! works inside (it sees [`crate::optimize`]'s functions).
 
 use super::design::{
-    margin_columns, pareto_header, pareto_record, variable_columns, DesignFigures, OptimizeSpec,
-    Quantity, RefineMethod, StudyProblem, OBJECTIVES,
+    margin_columns, objective_columns, pareto_header, pareto_record, variable_columns,
+    DesignFigures, OptimizeSpec, Quantity, RefineMethod, SecondObjective, StudyProblem,
 };
 use super::Study;
 use crate::optimize::archive::{canonical_design, Archive, ArchiveLayout, Archived};
@@ -117,8 +117,11 @@ pub struct Sensitivity {
     pub d_friction_w: f64,
     /// Worst minimum film change across the pair, µm.
     pub d_h_min_um: f64,
-    /// Change per unit of the variable: (friction W, h_min µm) per unit; NaN for a grade.
-    pub per_unit: (f64, f64),
+    /// Wear proxy (endurance-weighted asperity friction energy) change across the pair, kJ/h.
+    pub d_asperity_energy_kj_per_h: f64,
+    /// Change per unit of the variable: (friction W, h_min µm, wear proxy kJ/h) per unit; NaN
+    /// for a grade.
+    pub per_unit: (f64, f64, f64),
     /// A neighbour failed: the reason.
     pub failed: Option<String>,
 }
@@ -230,7 +233,7 @@ pub fn optimize(
     })?;
     let layout = ArchiveLayout::new(
         variable_columns(spec),
-        OBJECTIVES.iter().map(|s| s.to_string()).collect::<Vec<_>>(),
+        objective_columns(spec),
         margin_columns(spec),
     );
     let (archive, warnings) = Archive::open(out.join("evaluations.csv"), layout)?;
@@ -731,7 +734,8 @@ fn sensitivities<'a>(
                 between: (label(lo), label(hi)),
                 d_friction_w: f64::NAN,
                 d_h_min_um: f64::NAN,
-                per_unit: (f64::NAN, f64::NAN),
+                d_asperity_energy_kj_per_h: f64::NAN,
+                per_unit: (f64::NAN, f64::NAN, f64::NAN),
                 failed: None,
             };
             if lo == hi {
@@ -751,8 +755,15 @@ fn sensitivities<'a>(
                 (Ok(a), Ok(b)) => {
                     s.d_friction_w = b.figures.friction_power_w - a.figures.friction_power_w;
                     s.d_h_min_um = b.figures.min_h_min_um - a.figures.min_h_min_um;
+                    s.d_asperity_energy_kj_per_h =
+                        b.figures.asperity_energy_kj_per_h - a.figures.asperity_energy_kj_per_h;
                     if q != Quantity::Grade {
-                        s.per_unit = (s.d_friction_w / (hi - lo), s.d_h_min_um / (hi - lo));
+                        let span = hi - lo;
+                        s.per_unit = (
+                            s.d_friction_w / span,
+                            s.d_h_min_um / span,
+                            s.d_asperity_energy_kj_per_h / span,
+                        );
                     }
                 }
                 (Err(e), _) | (_, Err(e)) => s.failed = Some(e),
@@ -894,10 +905,11 @@ pub fn write_outputs(
             .chosen_grade(x)
             .map_or_else(|| spec.case.clone(), |g| format!("SAE {g}"))
     };
+    let second = spec.second_objective;
     let mut groups: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
     for d in &outcome.front {
         let l = grade_label(&d.x);
-        let p = (d.figures.min_h_min_um, d.figures.friction_power_w);
+        let p = (second.figure(&d.figures), d.figures.friction_power_w);
         match groups.iter_mut().find(|g| g.0 == l) {
             Some(g) => g.1.push(p),
             None => groups.push((l, vec![p])),
@@ -915,29 +927,47 @@ pub fn write_outputs(
             label: format!("confirmed ({})", outcome.fidelity.1),
             points: confirmed
                 .iter()
-                .map(|d| (d.figures.min_h_min_um, d.figures.friction_power_w))
+                .map(|d| (second.figure(&d.figures), d.figures.friction_power_w))
                 .collect(),
         });
     }
-    let limit = vec![Series {
-        label: format!("h_min limit {} µm", spec.min_h_min_um),
-        points: {
-            let ys = outcome.front.iter().map(|d| d.figures.friction_power_w);
-            let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |a, y| {
-                (a.0.min(y), a.1.max(y))
-            });
-            if lo.is_finite() {
-                vec![(spec.min_h_min_um, lo), (spec.min_h_min_um, hi)]
-            } else {
-                Vec::new()
-            }
-        },
-    }];
+    // The limit on the second objective, as a vertical line over the front's friction.
+    let limit_at = match second {
+        SecondObjective::MinHMin => Some((spec.min_h_min_um, "h_min limit", "µm")),
+        SecondObjective::AsperityEnergy => spec
+            .max_asperity_energy_kj_per_h
+            .map(|e| (e, "wear-proxy limit", "kJ/h")),
+    };
+    let limit: Vec<Series> = limit_at
+        .map(|(x, what, unit)| Series {
+            label: format!("{what} {x} {unit}"),
+            points: {
+                let ys = outcome.front.iter().map(|d| d.figures.friction_power_w);
+                let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |a, y| {
+                    (a.0.min(y), a.1.max(y))
+                });
+                if lo.is_finite() {
+                    vec![(x, lo), (x, hi)]
+                } else {
+                    Vec::new()
+                }
+            },
+        })
+        .into_iter()
+        .collect();
     let p = stage.path("pareto.svg");
+    let title = match second {
+        SecondObjective::MinHMin => {
+            "Endurance-weighted friction vs worst minimum film (feasible non-dominated designs)"
+        }
+        SecondObjective::AsperityEnergy => {
+            "Endurance-weighted friction vs wear proxy (feasible non-dominated designs)"
+        }
+    };
     scatter_plot(
         &p,
-        "Endurance-weighted friction vs worst minimum film (feasible non-dominated designs)",
-        "worst min h_min over bearings and conditions (µm)",
+        title,
+        second.axis(),
         "friction power (W)",
         &markers,
         &limit,
@@ -1075,9 +1105,9 @@ fn report(
         spec.population, spec.generations, o.seed, o.explored.len(), o.fidelity.0, feasible, failed.len(), o.simulations, o.resumed, o.wall_s, o.simulator_s
     ));
     r.push_str(&format!(
-        "Objectives: endurance-weighted friction power, hydraulic + asperity (minimise), and the worst cycle minimum film over all {} main bearings and {} conditions (maximise). Constraints: h_min ≥ {} µm, p_max ≤ {} MPa",
-        study.bearings(),
-        study.conditions.len(),
+        "Objectives: endurance-weighted friction power, hydraulic + asperity (minimise), and {}. Constraints: h_min ≥ {} µm, p_max ≤ {} MPa",
+        spec.second_objective
+            .description(study.bearings(), study.conditions.len()),
         spec.min_h_min_um,
         spec.max_p_max_mpa
     ));
@@ -1200,30 +1230,37 @@ fn report(
     }
 
     if !o.sensitivities.is_empty() {
-        r.push_str(&format!("## Sensitivities around the search's best design (finite differences at `{}`)\n\n| variable | at | between | Δ friction W | Δ worst h_min µm | per unit: W, µm |\n|---|---|---|---|---|---|\n", o.fidelity.0));
+        r.push_str(&format!("## Sensitivities around the search's best design (finite differences at `{}`)\n\n| variable | at | between | Δ friction W | Δ worst h_min µm | Δ wear proxy kJ/h | per unit: W, µm, kJ/h |\n|---|---|---|---|---|---|---|\n", o.fidelity.0));
         for s in &o.sensitivities {
             match &s.failed {
                 Some(e) => r.push_str(&format!(
-                    "| {} | {} | {} – {} | — | — | {e} |\n",
+                    "| {} | {} | {} – {} | — | — | — | {e} |\n",
                     s.variable, s.at, s.between.0, s.between.1
                 )),
                 None => r.push_str(&format!(
-                    "| {} | {} | {} – {} | {:+.2} | {:+.4} | {} |\n",
+                    "| {} | {} | {} – {} | {:+.2} | {:+.4} | {:+.4} | {} |\n",
                     s.variable,
                     s.at,
                     s.between.0,
                     s.between.1,
                     s.d_friction_w,
                     s.d_h_min_um,
+                    s.d_asperity_energy_kj_per_h,
                     if s.per_unit.0.is_nan() {
                         "—".to_string()
                     } else {
-                        format!("{:+.4}, {:+.5}", s.per_unit.0, s.per_unit.1)
+                        format!(
+                            "{:+.4}, {:+.5}, {:+.5}",
+                            s.per_unit.0, s.per_unit.1, s.per_unit.2
+                        )
                     }
                 )),
             }
         }
-        r.push_str("\nA variable whose Δ friction and Δ h_min have opposite signs trades friction against film; one where both improve together is at its bound in the recommendation for a reason worth checking.\n\n");
+        r.push_str(match spec.second_objective {
+            SecondObjective::MinHMin => "\nA variable whose Δ friction and Δ h_min have the same sign trades friction against film (less friction, less film); one with opposite signs has a direction that improves both, so a recommendation that is not at that variable's bound is held there by another limit, worth checking.\n\n",
+            SecondObjective::AsperityEnergy => "\nA variable whose Δ friction and Δ wear proxy have opposite signs trades friction against wear; one with the same sign has a direction that improves both, so a recommendation that is not at that variable's bound is held there by another limit, worth checking.\n\n",
+        });
     }
 
     if let Some(f) = &o.refinement {
@@ -1258,18 +1295,19 @@ fn report(
         }
     }
     r.push_str(&format!(
-        "## Pareto front ({} feasible non-dominated designs at `{}`)\n\n| design | friction W | hydraulic W | asperity W | worst h_min µm | p_max MPa | critical |\n|---|---|---|---|---|---|---|\n",
+        "## Pareto front ({} feasible non-dominated designs at `{}`)\n\n| design | friction W | hydraulic W | asperity W | worst h_min µm | asperity energy kJ/h | p_max MPa | critical |\n|---|---|---|---|---|---|---|---|\n",
         o.front.len(),
         o.fidelity.0
     ));
     for d in &o.front {
         r.push_str(&format!(
-            "| {} | {:.1} | {:.1} | {:.3} | {:.3} | {:.1} | MB{} at {} |\n",
+            "| {} | {:.1} | {:.1} | {:.3} | {:.3} | {:.4} | {:.1} | MB{} at {} |\n",
             design_text(problem, spec, &d.x),
             d.figures.friction_power_w,
             d.figures.hydraulic_power_w,
             d.figures.asperity_power_w,
             d.figures.min_h_min_um,
+            d.figures.asperity_energy_kj_per_h,
             d.figures.max_p_max_mpa,
             d.figures.critical_bearing,
             d.figures.critical_condition
@@ -1298,7 +1336,7 @@ fn report(
             .confirmed
             .iter()
             .filter_map(|(_, c)| c.as_ref().ok().filter(|c| c.feasible()))
-            .map(|c| [c.figures.friction_power_w, -c.figures.min_h_min_um])
+            .map(|c| spec.objectives(&c.figures))
             .collect();
         let non_dominated = feasible_full
             .iter()
@@ -1312,7 +1350,7 @@ fn report(
             100.0 * ok.iter().map(f).sum::<f64>() / ok.len().max(1) as f64
         };
         r.push_str(&format!(
-            "\n## Confirmed at full numerics (`{}`)\n\n{} of {} front designs (spread along the front) confirmed, {} still feasible, {non_dominated} of those non-dominated among themselves at full numerics. Full numerics against exploration: friction {:+.1} % on average (range {:+.1} to {:+.1} %), worst film {:+.1} % on average.\n\n| design | friction W | worst h_min µm | feasible |\n|---|---|---|---|\n",
+            "\n## Confirmed at full numerics (`{}`)\n\n{} of {} front designs (spread along the front) confirmed, {} still feasible, {non_dominated} of those non-dominated among themselves at full numerics. Full numerics against exploration: friction {:+.1} % on average (range {:+.1} to {:+.1} %), worst film {:+.1} % on average.\n\n| design | friction W | worst h_min µm | asperity energy kJ/h | feasible |\n|---|---|---|---|---|\n",
             o.fidelity.1,
             ok.len(),
             o.confirmed.len(),
@@ -1325,14 +1363,15 @@ fn report(
         for (i, c) in &o.confirmed {
             match c {
                 Ok(c) => r.push_str(&format!(
-                    "| {} | {:.1} | {:.3} | {} |\n",
+                    "| {} | {:.1} | {:.3} | {:.4} | {} |\n",
                     design_text(problem, spec, &o.front[*i].x),
                     c.figures.friction_power_w,
                     c.figures.min_h_min_um,
+                    c.figures.asperity_energy_kj_per_h,
                     c.feasible()
                 )),
                 Err(e) => r.push_str(&format!(
-                    "| {} | failed: {e} | | |\n",
+                    "| {} | failed: {e} | | | |\n",
                     design_text(problem, spec, &o.front[*i].x)
                 )),
             }

@@ -1685,7 +1685,7 @@ levels = [4, 3]
             ("method = \"full_factorial\"\nlevels = 2\nstep_deg = 7.0", "sweep.step_deg"),
             ("method = \"full_factorial\"\nlevels = 2\nmax_cycles = 0", "sweep.max_cycles"),
             ("method = \"full_factorial\"\nlevels = 2\ncase = \"0w20\"", "sweep.case"),
-            ("method = \"full_factorial\"\nlevels = 2\nmin_h_min_um = -1.0", "sweep.min_h_min_um"),
+            ("method = \"full_factorial\"\nlevels = 2\nmin_h_min_um = -11.0", "sweep.min_h_min_um"),
             ("method = \"full_factorial\"\nlevels = 2\nmax_p_max_mpa = 0.0", "sweep.max_p_max_mpa"),
             ("method = \"full_factorial\"\nlevels = 2\nmap = [\"roughness_um\", \"roughness_um\"]", "sweep.map[1]"),
             (
