@@ -344,6 +344,21 @@ pub(crate) fn position_newton(
                 dy = radial * ry + k * ty;
             }
         }
+        // Trust region on the approach, as the bordered step's: the film closes by at most
+        // half its current minimum (floored at σ/4 in contact) per iteration. Why: near a
+        // balance the radial stiffness of the last LU can be far too small (a front about to
+        // move, a contact set about to grow), and a full step then lands deep in the
+        // asperities at 10³ times the load. On 8 × 64 at 8° (0W-20, 57.8 µm, σ 0.23 µm, MB1
+        // at 1900 rpm, 408°) the iteration jumped from h_min 1.0 µm to 0.3 µm every few
+        // iterations and failed after 60 (BENCHMARKS.md, session 23).
+        if e_now > 0.0 {
+            let approach = (dx * state.ex_m + dy * state.ey_m) / e_now;
+            let allowed = 0.5 * sol.h_min_m.max(0.25 * sigma).max(1e-3 * c);
+            if approach > allowed {
+                dx *= allowed / approach;
+                dy *= allowed / approach;
+            }
+        }
         let (nx, ny) = (state.ex_m + dx, state.ey_m + dy);
         let e_new = nx.hypot(ny);
         let e_old = state.ex_m.hypot(state.ey_m);

@@ -396,8 +396,10 @@ pub fn default_optimization_study() -> String {
 /// 7: the asperity load integrated over each cell's width, the edge faces' conductance
 /// half-way to the edge, h_min over the whole surface (edges, and between columns in θ)
 /// (session 21: tilted journals' edge films grid-converged; aligned h_min lower by up to
-/// e·Δθ²/8).
-pub const MODEL_REVISION: u32 = 7;
+/// e·Δθ²/8); 8: the position Newton limits the film's approach per iteration as the
+/// bordered step does (session 23: converged answers within 1.2e-7 relative, the default
+/// study's one failing coarse-grid evaluation now runs).
+pub const MODEL_REVISION: u32 = 8;
 
 /// What decides one evaluation besides the design and the grid and step: hashed by
 /// [`Study::model_key`].
