@@ -646,14 +646,15 @@ fn close_fidelity(
 /// The report's bold line naming a recommended design at its fidelity.
 fn recommended_line(heading: &str, design: &str, c: &DesignResult) -> String {
     format!(
-        "**{heading} (`{}`):** {design} — {:.1} W, worst film {:.3} µm at MB{} in `{}` (margin {:.3} µm), p_max {:.1} MPa.\n\n",
+        "**{heading} (`{}`):** {design} — {:.1} W, worst film {:.3} µm at MB{} in `{}` (margin {:.3} µm), p_max {:.1} MPa, asperity energy {:.3} kJ/h.\n\n",
         c.fidelity,
         c.figures.friction_power_w,
         c.figures.min_h_min_um,
         c.figures.critical_bearing,
         c.figures.critical_condition,
         c.margins[0],
-        c.figures.max_p_max_mpa
+        c.figures.max_p_max_mpa,
+        c.figures.asperity_energy_kj_per_h
     )
 }
 
