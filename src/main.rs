@@ -78,6 +78,11 @@ struct SweepArgs {
     /// Seed of the Latin hypercube (overrides the study's; no effect on a full factorial).
     #[arg(long)]
     seed: Option<u64>,
+    /// Override the study's main-bearing load model for every design: `determinate` or
+    /// `coupled`. When it changes the study's, the default output folder is
+    /// results/<study>-<model>/sweep/.
+    #[arg(long, value_enum)]
+    load_model: Option<LoadModelArg>,
 }
 
 #[derive(clap::Args)]
@@ -117,6 +122,24 @@ struct OptimizeArgs {
     /// folder gets `-wear` or `-h-min` appended (an archive holds one pair of objectives).
     #[arg(long, value_enum)]
     second_objective: Option<SecondObjectiveArg>,
+}
+
+/// Applies a `--load-model` override to `study`; when it changes the study's model, the
+/// suffix of its default output folder (`-coupled`, `-determinate`), so that such a run never
+/// replaces the study's own results.
+fn override_load_model(
+    study: &mut lubeopt::study::Study,
+    m: Option<LoadModelArg>,
+) -> Option<&'static str> {
+    let model = load_model(m?);
+    if model == study.numerics.load_model {
+        return None;
+    }
+    study.numerics.load_model = model;
+    Some(match model {
+        lubeopt::study::LoadModel::Determinate => "-determinate",
+        lubeopt::study::LoadModel::Coupled => "-coupled",
+    })
 }
 
 /// The study's load model of a `--load-model` value.
@@ -1293,15 +1316,8 @@ fn optimize_study(a: &OptimizeArgs) -> Result<()> {
     // Overrides that change what the archive holds also change the default output folder,
     // so that a run with them never replaces the study's own results.
     let mut folder = study.name.clone();
-    if let Some(m) = a.load_model {
-        let model = load_model(m);
-        if model != study.numerics.load_model {
-            folder.push_str(match model {
-                lubeopt::study::LoadModel::Determinate => "-determinate",
-                lubeopt::study::LoadModel::Coupled => "-coupled",
-            });
-            study.numerics.load_model = model;
-        }
+    if let Some(suffix) = override_load_model(&mut study, a.load_model) {
+        folder.push_str(suffix);
     }
     if let Some(o) = a.second_objective {
         let second = match o {
@@ -1427,10 +1443,16 @@ fn sweep_error(e: lubeopt::study::sweep::SweepError) -> anyhow::Error {
 fn sweep_study(a: &SweepArgs) -> Result<()> {
     use lubeopt::study::design::load_optimization_study;
     use lubeopt::study::sweep;
-    let study = load_optimization_study(a.study.as_deref()).map_err(|e| bad(e.to_string()))?;
+    let mut study = load_optimization_study(a.study.as_deref()).map_err(|e| bad(e.to_string()))?;
+    let suffix = override_load_model(&mut study, a.load_model);
     let plan = sweep::plan(&study, a.seed).map_err(|e| bad(e.to_string()))?;
     let pool = thread_pool(a.threads)?;
-    let out = a.out.clone().unwrap_or_else(|| sweep::default_dir(&study));
+    let out = a.out.clone().unwrap_or_else(|| match suffix {
+        Some(suffix) => std::path::Path::new("results")
+            .join(format!("{}{suffix}", study.name))
+            .join("sweep"),
+        None => sweep::default_dir(&study),
+    });
     if a.shard.is_none() && !out.join(sweep::ARCHIVE).exists() {
         let shards = std::fs::read_dir(&out).into_iter().flatten().flatten();
         if shards

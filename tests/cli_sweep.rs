@@ -358,3 +358,36 @@ fn the_feed_groove_position_is_a_design_variable() {
     let svg = std::fs::read_to_string(out.join("sweep_maps.svg")).unwrap();
     assert!(svg.contains("groove_center (°)"), "axis label");
 }
+
+#[test]
+fn a_sweep_on_coupled_loads_runs_the_crank_train_into_its_own_folder() {
+    // The same 2 × 2 designs with `--load-model coupled` and no `--out`: the folder gets the
+    // model's suffix (the determinate sweep's results stay), and every design's worst film
+    // is lower than on determinate loads: the flexible crankshaft tilts the journals and
+    // loads the end bearings' edges (at 1900 rpm by more than a micrometre).
+    let (study, determinate) = unsharded();
+    let dir = tmp("coupled");
+    let o = Command::new(env!("CARGO_BIN_EXE_lubeopt"))
+        .current_dir(&dir)
+        .args(["sweep", s(study), "--load-model", "coupled"])
+        .output()
+        .unwrap();
+    ok(o);
+    let coupled = read_csv(&dir.join("results/tiny-coupled/sweep/sweep.csv"));
+    let aligned = read_csv(&determinate.join("sweep.csv"));
+    assert_eq!(coupled.len(), 4);
+    let key = |r: &HashMap<String, String>| (r["clearance_um"].clone(), r["roughness_um"].clone());
+    for c in &coupled {
+        let d = aligned
+            .iter()
+            .find(|d| key(d) == key(c))
+            .unwrap_or_else(|| panic!("{:?} not in the determinate sweep", key(c)));
+        assert!(
+            num(c, "min_h_min_um") < num(d, "min_h_min_um") - 1.0,
+            "coupled {} µm against determinate {} µm at {:?}",
+            c["min_h_min_um"],
+            d["min_h_min_um"],
+            key(c)
+        );
+    }
+}
