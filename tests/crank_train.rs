@@ -68,6 +68,22 @@ fn quasi_static(step_deg: f64, max_cycles: usize) -> CrankTrainSettings {
     }
 }
 
+/// The constant firing-like pins at 1900 rpm, quasi-static, 10° steps, two cycles.
+fn run_fixed_pins<S: lubeopt::crank_train::JournalSupport>(
+    reduced: &ReducedCrankshaft,
+    supports: &mut [S],
+) -> Result<lubeopt::crank_train::CrankTrainResult, lubeopt::crank_train::CrankTrainError> {
+    let omega = 1900.0 * PI / 30.0;
+    run_crank_train(
+        reduced,
+        supports,
+        &fixed_pins,
+        omega,
+        quasi_static(10.0, 2),
+        |_| {},
+    )
+}
+
 fn max_err(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
     a.iter()
         .zip(b)
@@ -88,18 +104,9 @@ fn stiff_springs_reproduce_the_continuous_beam_on_rigid_supports() {
     // differ from the rigid-support solution by the relative compliance, ~1e-4 of the load
     // (asserted 1e-3). Tilt springs zero: rigid supports in the beam model restrain
     // translations only.
-    let omega = 1900.0 * PI / 30.0;
     let (_, reduced) = shaft(false, 4);
     let mut sup = springs(1e13, 0.0);
-    let r = run_crank_train(
-        &reduced,
-        &mut sup,
-        &fixed_pins,
-        omega,
-        quasi_static(10.0, 2),
-        |_| {},
-    )
-    .unwrap();
+    let r = run_fixed_pins(&reduced, &mut sup).unwrap();
     let (_, rigid) = reduced.static_rigid_supports(&fixed_pins(0.0)).unwrap();
     let scale = rigid.iter().map(|f| f[0].hypot(f[1])).fold(0.0, f64::max);
     let err = max_err(&last_loads(&r), &rigid);
@@ -239,7 +246,6 @@ fn a_load_past_a_supports_limit_fails_and_names_the_bearing() {
     // Springs of 1e10 N/m carry the ~1e5 N pin loads at ~10 µm; MB4's journal may not leave
     // 1 µm, so its share cannot be carried: the step stalls, and says which bearing the
     // Newton step pushed past its limit (the others are free).
-    let omega = 1900.0 * PI / 30.0;
     let (_, reduced) = shaft(false, 4);
     let mut sup: Vec<Stop> = springs(1e10, 0.0)
         .into_iter()
@@ -249,15 +255,7 @@ fn a_load_past_a_supports_limit_fails_and_names_the_bearing() {
             limit_m: if j == 3 { 1e-6 } else { 1.0 },
         })
         .collect();
-    let e = run_crank_train(
-        &reduced,
-        &mut sup,
-        &fixed_pins,
-        omega,
-        quasi_static(10.0, 2),
-        |_| {},
-    )
-    .expect_err("MB4 cannot carry its load");
+    let e = run_fixed_pins(&reduced, &mut sup).expect_err("MB4 cannot carry its load");
     let msg = e.to_string();
     assert!(
         msg.contains("main bearing 4 past the contact limit"),
@@ -265,15 +263,7 @@ fn a_load_past_a_supports_limit_fails_and_names_the_bearing() {
     );
     // The same springs without the stop carry it (the failure is the limit's).
     let mut free = springs(1e10, 0.0);
-    assert!(run_crank_train(
-        &reduced,
-        &mut free,
-        &fixed_pins,
-        omega,
-        quasi_static(10.0, 2),
-        |_| {}
-    )
-    .is_ok());
+    assert!(run_fixed_pins(&reduced, &mut free).is_ok());
 }
 
 /// Pin forces at a crank angle.
