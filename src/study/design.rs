@@ -15,6 +15,7 @@ use super::{parse_grid, DesignOverrides, Study, StudyError};
 use crate::endurance::{weigh, ConditionFigures};
 use crate::oil::{database, fit_oil, grade_limits, Grade, GradeParameters, Oil};
 use crate::optimize::{Bounds, Evaluation, Problem};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -973,9 +974,22 @@ impl<'a> StudyProblem<'a> {
         let mut bearing_h_min_um = vec![f64::INFINITY; n];
         let mut bearing_condition = vec![String::new(); n];
         let mut sigma_um: f64 = 0.0;
-        for c in &self.study.conditions {
-            let run = run_condition(self.study, c, case, &design, self.settings, &|_| {})
-                .map_err(|e| e.to_string())?;
+        // The conditions in parallel (each runs its bearings in parallel too): a design
+        // evaluated on its own (a check, a refinement step, the coupled check) then keeps both
+        // cores busy through each condition's tail instead of idling one of them five times.
+        // The figures are gathered in the study's order, and the first failure in that order
+        // is the one reported, as when they ran one after another.
+        let runs: Vec<Result<_, String>> = self
+            .study
+            .conditions
+            .par_iter()
+            .map(|c| {
+                run_condition(self.study, c, case, &design, self.settings, &|_| {})
+                    .map_err(|e| e.to_string())
+            })
+            .collect();
+        for (c, run) in self.study.conditions.iter().zip(runs) {
+            let run = run?;
             // A cycle that has not repeated is not a result: its figures still carry the
             // start-up transient (on coarse grids it moved h_min by 10 %).
             if let Some(b) = run.bearings.iter().find(|b| !b.cycle.periodic) {
