@@ -137,6 +137,62 @@ fn optimize_writes_a_feasible_front_and_resumes_without_recomputing() {
     assert_eq!(std::fs::read(out.join("evaluations.csv")).unwrap(), archive);
 }
 
+/// Determinism: two runs of the same study and seed from empty write the same files. The
+/// only allowed differences are timings (the report's wall-time line, the archive's `wall_s`)
+/// and the order of the archive's rows, which are appended as the parallel evaluations
+/// finish.
+#[test]
+fn the_same_study_and_seed_give_the_same_files() {
+    let dir = tmp("determinism");
+    let file = dir.join("tiny.toml");
+    std::fs::write(&file, study()).unwrap();
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    optimize(&file, &a, "4");
+    optimize(&file, &b, "4");
+    let mut names: Vec<String> = std::fs::read_dir(&a)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert!(names.iter().any(|n| n.ends_with(".svg")), "{names:?}");
+    let no_timing = |text: String| -> Vec<String> {
+        text.lines()
+            .filter(|l| !l.contains("wall time"))
+            .map(String::from)
+            .collect()
+    };
+    for name in &names {
+        let (pa, pb) = (a.join(name), b.join(name));
+        match name.as_str() {
+            "evaluations.csv" => {
+                let set = |p: &std::path::Path| {
+                    let mut v: Vec<Vec<(String, String)>> = rows(p)
+                        .into_iter()
+                        .map(|r| {
+                            let mut kv: Vec<(String, String)> =
+                                r.into_iter().filter(|(k, _)| k != "wall_s").collect();
+                            kv.sort();
+                            kv
+                        })
+                        .collect();
+                    v.sort();
+                    v
+                };
+                assert_eq!(set(&pa), set(&pb), "{name}");
+            }
+            "report.md" => assert_eq!(
+                no_timing(std::fs::read_to_string(&pa).unwrap()),
+                no_timing(std::fs::read_to_string(&pb).unwrap()),
+                "{name}"
+            ),
+            _ => assert!(
+                std::fs::read(&pa).unwrap() == std::fs::read(&pb).unwrap(),
+                "{name} differs between two runs"
+            ),
+        }
+    }
+}
+
 #[test]
 fn oil_grade_is_a_discrete_variable_inside_sae_j300() {
     let dir = tmp("grade");

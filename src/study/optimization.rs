@@ -989,6 +989,11 @@ pub fn write_outputs(
                 infeas.push(xy);
             }
         }
+        // In the order of the values, not of the archive (whose rows come in the order the
+        // parallel evaluations finished): the same study gives the same file.
+        for pts in [&mut feas, &mut infeas] {
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+        }
         let file = format!("friction_vs_{}.svg", v.name);
         let p = stage.path(&file);
         scatter_plot(
