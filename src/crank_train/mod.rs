@@ -593,14 +593,21 @@ impl Train<'_> {
         // A film's residual in units of its tolerance (≤ 1: converged).
         let film_error =
             |l: &FilmLinearization| l.film_residual / l.film_tolerance.max(BORDERED_FILM_TOLERANCE);
+        // The films' residuals and loads at the iterate, when the last update already
+        // evaluated them in the same parallel task as the move (one barrier fewer per
+        // iteration; each film's operations and their order are unchanged).
+        let mut evaluated: Option<Vec<Result<FilmLinearization, FilmError>>> = None;
         for it in 0..=BORDERED_MAX_ITERATIONS {
             // Residuals and loads first (cheap): the converged iterate needs no update.
-            let lins: Result<Vec<FilmLinearization>, FilmError> = timed(wall, || {
-                supports
-                    .par_iter_mut()
-                    .map(|s| s.bordered_evaluate())
-                    .collect()
-            });
+            let lins: Result<Vec<FilmLinearization>, FilmError> = match evaluated.take() {
+                Some(e) => e.into_iter().collect(),
+                None => timed(wall, || {
+                    supports
+                        .par_iter_mut()
+                        .map(|s| s.bordered_evaluate())
+                        .collect()
+                }),
+            };
             spent += 1;
             let Ok(mut lins) = lins else {
                 abandon(supports);
@@ -654,21 +661,22 @@ impl Train<'_> {
                 // The forces balance: the films converge where they are (their own Newton
                 // iterations, the gaps left as they are) before the balance is checked again.
                 // A film already within its tolerance stays as it is (no factorization).
-                let moved: Result<Vec<()>, FilmError> = timed(wall, || {
+                let moved: Result<Vec<_>, FilmError> = timed(wall, || {
                     supports
                         .par_iter_mut()
                         .zip(lins.par_iter_mut().zip(states.par_iter()))
                         .map(|(s, (l, st))| {
-                            if film_error(l) <= 1.0 {
-                                return Ok(());
+                            if film_error(l) > 1.0 {
+                                s.bordered_linearize(l, BORDERED_FILM_TOLERANCE)?;
+                                s.bordered_advance(1.0, [0.0; 4], st)?;
                             }
-                            s.bordered_linearize(l, BORDERED_FILM_TOLERANCE)?;
-                            s.bordered_advance(1.0, [0.0; 4], st)
+                            Ok(s.bordered_evaluate())
                         })
                         .collect()
                 });
-                if moved.is_err() {
-                    break;
+                match moved {
+                    Ok(e) => evaluated = Some(e),
+                    Err(_) => break,
                 }
                 continue;
             }
@@ -707,7 +715,7 @@ impl Train<'_> {
             let mut trial = &qb + &dq * lambda;
             self.clamp(supports, &mut trial);
             let next = self.states(&trial);
-            let moved: Result<Vec<()>, FilmError> = timed(wall, || {
+            let moved: Result<Vec<_>, FilmError> = timed(wall, || {
                 supports
                     .par_iter_mut()
                     .zip(states.par_iter().zip(next.par_iter()))
@@ -718,12 +726,14 @@ impl Train<'_> {
                             b.tilt_x - a.tilt_x,
                             b.tilt_y - a.tilt_y,
                         ];
-                        s.bordered_advance(damping, ds, b)
+                        s.bordered_advance(damping, ds, b)?;
+                        Ok(s.bordered_evaluate())
                     })
                     .collect()
             });
-            if moved.is_err() {
-                break;
+            match moved {
+                Ok(e) => evaluated = Some(e),
+                Err(_) => break,
             }
             qb = trial;
             states = next;
