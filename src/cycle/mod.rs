@@ -343,8 +343,8 @@ fn march(
     fs.sensitivities = SensitivityMode::Approximate;
     fs.tilt_sensitivities = moments;
     // The steps record scalars only: the three full-grid fields of every step would cost a
-    // conversion from the mirror half and three allocations each (3 % of a 24 × 240 cycle at
-    // 1°, callgrind, session 24).
+    // conversion from the mirror half and three allocations each (2.2 % of the instructions
+    // of a 24 × 240 cycle at 1°, callgrind, BENCHMARKS.md session 24).
     fs.keep_fields = false;
     solver.set_settings(fs);
     let w0 = diagram.at(0.0);
