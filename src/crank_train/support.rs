@@ -290,6 +290,7 @@ impl JournalSupport for FilmSolver {
         self.end_transient();
         let mut s = self.settings();
         s.friction_and_flows = true;
+        s.keep_fields = true;
         self.set_settings(s);
     }
 }
@@ -308,6 +309,8 @@ fn train_settings(film: &mut FilmSolver) {
     // Friction and flows only for the accepted state ([`JournalSupport::complete`]):
     // 8 % of a coupled run went to those of trial states (perf, session 16).
     s.friction_and_flows = false;
+    // Nor the fields: the train records scalars only (as the single-bearing cycle).
+    s.keep_fields = false;
     film.set_settings(s);
 }
 
