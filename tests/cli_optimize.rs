@@ -481,13 +481,7 @@ fn a_coupled_study_trades_friction_against_the_wear_proxy() {
     // simulated, and the archive is left as it was.
     let before = std::fs::read(&archive).unwrap();
     let o = run(&["--load-model", "coupled", "--out", out.to_str().unwrap()]);
-    assert_eq!(
-        o.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    let msg = String::from_utf8_lossy(&o.stderr);
+    let msg = common::refused(&o);
     assert!(
         msg.contains("header does not match") && msg.contains("--out"),
         "{msg}"

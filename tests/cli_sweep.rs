@@ -255,13 +255,10 @@ fn bad_shard_and_bad_sweep_fields_exit_2_naming_the_field() {
     std::fs::create_dir_all(&out).unwrap();
     std::fs::write(out.join("sweep.csv"), "old").unwrap();
     let fails = |args: &[&str], needles: &[&str]| {
-        let o = lubeopt(args);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        let err = common::refused(&lubeopt(args));
         for n in needles {
             assert!(err.contains(n), "{args:?}: {n:?} not in {err}");
         }
-        assert!(!err.contains("panicked"), "{err}");
     };
     for shard in ["3/2", "0/2", "1/0", "one/two", "2"] {
         fails(

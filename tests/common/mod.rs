@@ -2,6 +2,7 @@
 //! default engine.
 
 use std::path::PathBuf;
+use std::process::Output;
 
 /// An empty scratch folder `lubeopt-<prefix>-<name>-<pid>` in the system temp dir.
 pub fn tmp(prefix: &str, name: &str) -> PathBuf {
@@ -33,4 +34,12 @@ pub fn engine_one_condition(condition: &str, name: &str) -> String {
         }
     }
     out.replace("name = \"default-engine\"", &format!("name = \"{name}\""))
+}
+
+/// The stderr of a run that must have been refused as bad input: exit code 2, no panic.
+pub fn refused(o: &Output) -> String {
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    err
 }
