@@ -325,6 +325,8 @@ pub struct FilmSolver {
     z_face_factor: Vec<f64>,
     // per-position coefficients (dimensionless)
     h_cell: Vec<f64>,
+    /// The smallest of `h_cell` (m), kept by the geometry update that wrote it.
+    h_cell_min: f64,
     /// Asperity contact load per cell, averaged over the cell's width at the current gap
     /// ([`asperity::CellAsperity`]), evaluated once per geometry update (the force, its
     /// linearization and the outputs all use it).
@@ -828,6 +830,7 @@ impl FilmSolver {
             z_f,
             z_face_factor,
             h_cell: vec![0.0; n],
+            h_cell_min: 0.0,
             asperity: vec![CellAsperity::default(); n],
             ht_cell: vec![0.0; n],
             dht_cell: vec![0.0; n],
@@ -1421,6 +1424,7 @@ impl FilmSolver {
                     dt_z[idx] = edge * dkz * d_theta / d_zeta;
                 }
             }
+            self.h_cell_min = h_min;
             if sigma == 0.0 && h_min <= 0.0 {
                 return Err(FilmError::FilmCollapsed { h_min_m: h_min });
             }
@@ -1487,6 +1491,7 @@ impl FilmSolver {
                 dt_z[idx] = edge * dkz * d_theta / d_zeta;
             }
         }
+        self.h_cell_min = h_min;
         if sigma == 0.0 && h_min <= 0.0 {
             return Err(FilmError::FilmCollapsed { h_min_m: h_min });
         }
@@ -1500,7 +1505,9 @@ impl FilmSolver {
         let u = &self.u;
         let res = &mut self.res;
         res.iter_mut().for_each(|r| *r = 0.0);
-        let mut scale = 0.0f64;
+        // The residual scale, as four running maxima (one chain of `max` per cell would bound
+        // the loop by its latency; the largest of a set is the same in any grouping).
+        let mut lanes = MaxLanes::default();
         let pp = |x: f64| x.max(0.0);
         let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
         // Column by column on slices (no index arithmetic or bounds checks per cell); every
@@ -1524,7 +1531,7 @@ impl FilmSolver {
                 let flux = tt[k] * (pc - pd) + aa[k] * th(uc[k]);
                 rc[k] += flux;
                 rd[k] -= flux;
-                scale = scale.max(tt[k] * pc.max(pd) + aa[k]);
+                lanes.push(k, tt[k] * pc.max(pd) + aa[k]);
             }
             let tz = &self.t_z[j * (nz + 1)..(j + 1) * (nz + 1)];
             let rc = &mut rc[..nz];
@@ -1548,26 +1555,26 @@ impl FilmSolver {
                     for c in 0..res.len() {
                         let hist = bdf2_old_level(m1[c], m2[c]);
                         res[c] += beta * (a0 * th(u[c]) * ht[c] - hist);
-                        scale = scale.max(beta * ht[c]);
+                        lanes.push(c, beta * ht[c]);
                     }
                 }
                 _ => {
                     for c in 0..res.len() {
                         res[c] += beta * (a0 * th(u[c]) * ht[c] - m1[c]);
-                        scale = scale.max(beta * ht[c]);
+                        lanes.push(c, beta * ht[c]);
                     }
                 }
             }
         }
-        let mut rmax = 0.0f64;
+        let mut rmax = MaxLanes::default();
         for (c, r) in res.iter_mut().enumerate() {
             if self.is_supply[c] {
                 *r = 0.0;
             } else {
-                rmax = rmax.max(r.abs());
+                rmax.push(c, r.abs());
             }
         }
-        (rmax, scale.max(f64::MIN_POSITIVE))
+        (rmax.max(), lanes.max().max(f64::MIN_POSITIVE))
     }
 
     /// Dimensionless coefficient of the storage term, 2·Δθ·Δζ/(ω_ref·Δt) (fluxes are scaled by
@@ -2576,6 +2583,26 @@ impl FilmSolver {
     /// Reference pressure of the dimensionless scaling, Pa (6 η₀ ω_ref (R/c)²).
     pub fn reference_pressure_pa(&self) -> f64 {
         self.p_ref
+    }
+}
+
+/// The largest of a sequence of values as four interleaved running maxima (value i goes to
+/// lane i mod 4), so that the comparisons of consecutive values do not wait on each other.
+/// NaNs are ignored as by `f64::max`; the lanes start at 0.
+#[derive(Clone, Copy, Default)]
+struct MaxLanes([f64; 4]);
+
+impl MaxLanes {
+    #[inline(always)]
+    fn push(&mut self, i: usize, v: f64) {
+        let l = &mut self.0[i & 3];
+        if v > *l {
+            *l = v;
+        }
+    }
+
+    fn max(&self) -> f64 {
+        self.0.iter().fold(0.0, |a, &b| a.max(b))
     }
 }
 

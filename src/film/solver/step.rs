@@ -230,7 +230,7 @@ impl FilmSolver {
             let e_old = s.ex_m.hypot(s.ey_m);
             if e_old > 0.0 {
                 let approach = (dx * s.ex_m + dy * s.ey_m) / e_old;
-                let h_now = self.h_cell.iter().fold(f64::INFINITY, |a, &b| a.min(b));
+                let h_now = self.h_cell_min;
                 let allowed = 0.5 * h_now.max(0.25 * sigma).max(1e-3 * c);
                 if approach > allowed {
                     dx *= allowed / approach;
