@@ -73,7 +73,7 @@ mod support;
 pub use support::{JournalSupport, LinearSupport};
 
 use crate::crankshaft::{NodeDofs, ReducedCrankshaft};
-use crate::cycle::{record, summarize, CycleResult, StepRecord};
+use crate::cycle::{record, summarize, CycleResult, LastCycle, StepRecord};
 use crate::film::{FilmError, FilmLinearization, FilmSolution, JournalState};
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
@@ -126,6 +126,13 @@ pub struct CrankTrainSettings {
     /// their tolerance at every trial) where they do not converge or a support cannot take
     /// them. Off: nested steps only.
     pub bordered_steps: bool,
+    /// From the second cycle on the supports' own grids, each step starts from the change
+    /// the same step made in the last cycle (shaft coordinates and the supports' own
+    /// unknowns, [`JournalSupport::expect_step_change`]) instead of the last two levels
+    /// extrapolated in time. It changes the path of each step's Newton iteration, not the
+    /// converged step. Measured at 1900 rpm on 24 × 240 at 4°: the second cycle's train
+    /// Newton iterations 1207 → 760, support solves 9485 → 6580 (BENCHMARKS.md, session 25).
+    pub previous_cycle_predictor: bool,
 }
 
 impl Default for CrankTrainSettings {
@@ -140,6 +147,7 @@ impl Default for CrankTrainSettings {
             ramp_deg: 180.0,
             coarse_start_cycles: 1,
             bordered_steps: true,
+            previous_cycle_predictor: true,
         }
     }
 }
@@ -1111,7 +1119,20 @@ fn march<S: JournalSupport>(
     let mut cycle_start = qb0.clone();
     let mut result = CrankTrainResult::default();
     let mut wall = 0.0;
+    // The accepted levels (shaft coordinates, the supports' own unknowns) of the last cycle:
+    // each step of the next one expects the change the same step made there.
+    let mut levels = LastCycle::new(n_steps);
+    let level_of = |q: &DVector<f64>, supports: &[S]| {
+        (
+            q.clone(),
+            supports
+                .iter()
+                .map(|s| s.accepted_level())
+                .collect::<Vec<_>>(),
+        )
+    };
     for cycle in 1..=settings.max_cycles {
+        levels.begin(Some(level_of(&q, supports)));
         let mut steps: Vec<Vec<StepRecord>> = vec![Vec::with_capacity(n_steps); supports.len()];
         let mut balance = Vec::with_capacity(n_steps);
         let (mut newton, mut solves, mut substepped) = (0, 0, 0);
@@ -1120,7 +1141,25 @@ fn march<S: JournalSupport>(
             let crank = i as f64 * settings.step_deg;
             // Degrees from the start of the run (the ramp's clock).
             let run_deg = (cycle - 1 + offset) as f64 * 720.0 + crank;
-            let guess = predictor(&q, &q_prev);
+            // (Not where the last cycle's step was still in the load ramp.)
+            let same_step = levels.step(i).filter(|_| {
+                settings.previous_cycle_predictor
+                    && run_deg - 720.0 - settings.step_deg >= train.ramp_deg
+            });
+            let guess = match same_step {
+                Some(((q0, f0), (q1, f1))) => {
+                    for (((s, m), a), b) in supports.iter_mut().zip(&train.maps).zip(f0).zip(f1) {
+                        if let (Some(a), Some(b)) = (a, b) {
+                            let du: Vec<f64> = b.iter().zip(a).map(|(x, y)| x - y).collect();
+                            let (sa, sb) = (m.state(q0).to_array(), m.state(q1).to_array());
+                            let ds = [sb[0] - sa[0], sb[1] - sa[1], sb[2] - sa[2], sb[3] - sa[3]];
+                            s.expect_step_change(du, ds);
+                        }
+                    }
+                    &q + (q1 - q0)
+                }
+                None => predictor(&q, &q_prev),
+            };
             let bordered = if settings.bordered_steps {
                 train.bordered_step(supports, &system, run_deg, &q, &q_prev, &guess, &mut wall)
             } else {
@@ -1241,6 +1280,7 @@ fn march<S: JournalSupport>(
                 shaft_inertia_n: inertia,
             });
             q_prev = std::mem::replace(&mut q, step.q);
+            levels.record(i, Some(level_of(&q, supports)));
         }
         let qb = q.rows(0, nb).into_owned();
         let residual = train
@@ -1274,6 +1314,11 @@ fn march<S: JournalSupport>(
         result.substepped_steps = substepped;
         result.bordered_fallbacks = fallbacks;
         progress(cycle as f64 / settings.max_cycles as f64);
+        if crate::film::tracing() {
+            eprintln!(
+                "crank train cycle {cycle}: residual {residual:.3e}, Newton iterations {newton}, support solves {solves}"
+            );
+        }
         if cycle >= 2 && residual <= settings.periodicity_tolerance {
             result.periodic = true;
             break;

@@ -82,6 +82,17 @@ pub trait JournalSupport: Send {
     /// Ends the time steps.
     fn finish(&mut self) {}
 
+    /// The support's own unknowns at the last accepted step, for a later step's predictor
+    /// ([`Self::expect_step_change`]); `None` (the default) when it has none.
+    fn accepted_level(&self) -> Option<Vec<f64>> {
+        None
+    }
+
+    /// The change of the support's own unknowns (`du`, the difference of two
+    /// [`Self::accepted_level`]s) and of the journal state (`ds`, [Δe_x, Δe_y, Δγ_x, Δγ_y])
+    /// the next step is expected to make, for its predictor. The default ignores it.
+    fn expect_step_change(&mut self, _du: Vec<f64>, _ds: [f64; 4]) {}
+
     /// Bordered steps (optional; [`FilmLinearization`]): starts the current step's iterations
     /// at `state`. Returns whether the support takes them (the default does not: the train
     /// then calls [`Self::respond`] at every trial). Then, per iteration,
@@ -284,6 +295,14 @@ impl JournalSupport for FilmSolver {
 
     fn bordered_abandon(&mut self) {
         self.coupled_step_abandon();
+    }
+
+    fn accepted_level(&self) -> Option<Vec<f64>> {
+        self.accepted_film().map(<[f64]>::to_vec)
+    }
+
+    fn expect_step_change(&mut self, du: Vec<f64>, ds: [f64; 4]) {
+        FilmSolver::expect_step_change(self, du, ds);
     }
 
     fn finish(&mut self) {

@@ -54,6 +54,14 @@ pub struct CycleSettings {
     /// `cycles` counts the fine ones. A start-up that fails is dropped and the run starts
     /// cold. 0: none.
     pub coarse_start_cycles: usize,
+    /// From the second cycle on a grid, each step starts from the change the same step made
+    /// in the last cycle (film and orbit; [`FilmSolver::expect_step_change`]) instead of
+    /// the last two levels extrapolated in time: the cavitation fronts then start near where
+    /// the step takes them. It changes the path of each step's Newton iteration, not the
+    /// converged step. Measured on the representative bearing, 24 × 240 at 1°: the second
+    /// cycle's bordered iterations 2151 → 1606, factorizations 1984 → 1280 (BENCHMARKS.md,
+    /// session 25). Not for journals under a moment (their steps keep the extrapolation).
+    pub previous_cycle_predictor: bool,
 }
 
 impl Default for CycleSettings {
@@ -65,6 +73,7 @@ impl Default for CycleSettings {
             force_tolerance: 1e-6,
             journal_mass_kg: 0.0,
             coarse_start_cycles: 1,
+            previous_cycle_predictor: true,
         }
     }
 }
@@ -392,7 +401,11 @@ fn march(
     let mut prev = warm.map_or(state, |w| w.previous);
     let mut cycle_start = state;
     let mut result = CycleResult::default();
+    // The accepted levels (film and journal state) of the last cycle: each step of the next
+    // one expects the change the same step made there (the step predictor).
+    let mut levels = LastCycle::new(n_steps);
     for cycle in 1..=settings.max_cycles {
+        levels.begin(solver.accepted_film().map(|u| (u.to_vec(), state)));
         let mut steps = Vec::with_capacity(n_steps);
         let mut newton = 0;
         let mut facts = 0;
@@ -429,9 +442,21 @@ fn march(
                 steps.push(record(crank, w, &state, &sol));
                 continue;
             }
-            // Linear extrapolation of the orbit as the starting guess.
-            let guess =
-                JournalState::at(2.0 * state.ex_m - prev.ex_m, 2.0 * state.ey_m - prev.ey_m);
+            // The change of the same step in the last cycle as the starting guess, else the
+            // orbit extrapolated linearly.
+            let same_step = levels.step(i).filter(|_| settings.previous_cycle_predictor);
+            let guess = match same_step {
+                Some(((u0, s0), (u1, s1))) => {
+                    let du: Vec<f64> = u1.iter().zip(u0).map(|(a, b)| a - b).collect();
+                    let (a, b) = (s1.to_array(), s0.to_array());
+                    let ds = [a[0] - b[0], a[1] - b[1], a[2] - b[2], a[3] - b[3]];
+                    solver.expect_step_change(du, ds);
+                    JournalState::at(state.ex_m + ds[0], state.ey_m + ds[1])
+                }
+                None => {
+                    JournalState::at(2.0 * state.ex_m - prev.ex_m, 2.0 * state.ey_m - prev.ey_m)
+                }
+            };
             let guess = clamp_inside(guess, c, solver.problem().roughness.sigma_m());
             let inertia = JournalInertia {
                 mass_kg: settings.journal_mass_kg,
@@ -520,6 +545,7 @@ fn march(
             prev = state;
             state = next;
             steps.push(record(crank, w, &state, &sol));
+            levels.record(i, solver.accepted_film().map(|u| (u.to_vec(), state)));
         }
         // The larger of the two edges' moves (the centre's for an aligned journal).
         let residual = [-half, half]
@@ -535,6 +561,11 @@ fn march(
         result.summary = summarize(&result.steps, dt, cycle, residual, newton, facts);
         result.summary.fallback_steps = fallbacks;
         progress(cycle as f64 / settings.max_cycles as f64);
+        if crate::film::tracing() {
+            eprintln!(
+                "cycle {cycle} residual {residual:.3e} iterations {newton} factorizations {facts}"
+            );
+        }
         if cycle >= 2 && residual <= settings.periodicity_tolerance {
             result.periodic = true;
             break;
@@ -788,4 +819,88 @@ pub(crate) fn summarize(
         0.0
     };
     s
+}
+
+/// The accepted levels of the last cycle, index 0 its start, replaced by the current cycle's
+/// as it goes (one buffer: step i needs the last cycle's levels i − 1 and i only, so the
+/// current level i − 1 takes its place after step i).
+pub(crate) struct LastCycle<T> {
+    /// Levels 0..=n of the last cycle, as far as the current one has not replaced them.
+    levels: Vec<Option<T>>,
+    /// The current cycle's latest level, not yet stored (it replaces an old one that the next
+    /// step still needs).
+    pending: Option<T>,
+    /// Whether `levels` holds a whole cycle.
+    complete: bool,
+}
+
+impl<T> LastCycle<T> {
+    /// For cycles of `n_steps` steps.
+    pub(crate) fn new(n_steps: usize) -> Self {
+        Self {
+            levels: (0..=n_steps).map(|_| None).collect(),
+            pending: None,
+            complete: false,
+        }
+    }
+
+    /// Starts a cycle at `start` (its level 0; `None` when there is none to record).
+    pub(crate) fn begin(&mut self, start: Option<T>) {
+        self.pending = start;
+    }
+
+    /// The last cycle's levels before and after step `i` (1-based), when it ran whole.
+    pub(crate) fn step(&self, i: usize) -> Option<(&T, &T)> {
+        if !self.complete {
+            return None;
+        }
+        match (self.levels.get(i.checked_sub(1)?)?, self.levels.get(i)?) {
+            (Some(a), Some(b)) => Some((a, b)),
+            _ => None,
+        }
+    }
+
+    /// Records the current cycle's level after step `i` (1-based, in order; `None`: none to
+    /// record, which leaves the next cycle without levels).
+    pub(crate) fn record(&mut self, i: usize, level: Option<T>) {
+        let n = self.levels.len() - 1;
+        self.levels[i - 1] = self.pending.take();
+        self.pending = level;
+        if i == n {
+            self.levels[n] = self.pending.take();
+            self.complete = self.levels.iter().all(Option::is_some);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::LastCycle;
+
+    /// Each step of a cycle sees the last cycle's levels around it while the current cycle
+    /// overwrites the buffer, and a cycle with a missing level leaves none.
+    #[test]
+    fn the_last_cycle_s_levels_survive_until_the_same_step_of_the_next() {
+        let n = 4;
+        let mut l = LastCycle::new(n);
+        l.begin(Some(0));
+        for i in 1..=n {
+            assert!(l.step(i).is_none(), "no cycle before the first");
+            l.record(i, Some(i as i32));
+        }
+        l.begin(Some(100));
+        for i in 1..=n {
+            assert_eq!(l.step(i), Some((&(i as i32 - 1), &(i as i32))));
+            l.record(i, Some(100 + i as i32));
+        }
+        for i in 1..=n {
+            assert_eq!(l.step(i), Some((&(100 + i as i32 - 1), &(100 + i as i32))));
+        }
+        l.begin(Some(200));
+        l.record(1, Some(201));
+        l.record(2, None);
+        l.record(3, Some(203));
+        l.record(4, Some(204));
+        assert!(l.step(1).is_none(), "a cycle with a gap is not used");
+    }
 }

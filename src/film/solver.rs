@@ -408,6 +408,10 @@ pub struct FilmSolver {
     tangent: Vec<f64>,
     tangent_cols: usize,
     tangent_state: Option<JournalState>,
+    /// The change of u and of the journal state over the next time step as the caller
+    /// expects it ([`FilmSolver::expect_step_change`]), used once by the step's predictor in
+    /// place of the linear extrapolation in time.
+    expected_change: Option<(Vec<f64>, [f64; 4])>,
     /// A coupled step ([`FilmSolver::coupled_step_begin`]): the last linearization's film
     /// update a and responses B (column-major, 1 + 4 columns), and the predictor's tangent
     /// state and fresh-step flag at its start (restored when it is abandoned).
@@ -881,6 +885,7 @@ impl FilmSolver {
             tangent: vec![0.0; 4 * n],
             tangent_cols: 0,
             tangent_state: None,
+            expected_change: None,
             coupled_du: Vec::new(),
             coupled_start: None,
             coupled_responses: false,
@@ -1128,10 +1133,26 @@ impl FilmSolver {
     /// last two levels extrapolated in time ([`Transient::extrapolate`]); then the tangent
     /// predictor from the last sensitivities to `st`.
     fn start_film(&mut self, st: &JournalState) {
+        let expected = self.expected_change.take();
         if let Some(tr) = self.transient.as_mut() {
             if tr.step_fresh {
                 tr.step_fresh = false;
-                if let Some(s_ex) = tr.extrapolate(tr.dt_s, &mut self.u) {
+                let predicted = match expected {
+                    Some((du, ds)) if du.len() == self.u.len() => {
+                        for ((x, a), d) in self.u.iter_mut().zip(&tr.u_accepted).zip(&du) {
+                            *x = a + d;
+                        }
+                        let a = tr.state_accepted;
+                        Some(JournalState {
+                            ex_m: a.ex_m + ds[0],
+                            ey_m: a.ey_m + ds[1],
+                            tilt_x: a.tilt_x + ds[2],
+                            tilt_y: a.tilt_y + ds[3],
+                        })
+                    }
+                    _ => tr.extrapolate(tr.dt_s, &mut self.u),
+                };
+                if let Some(s_ex) = predicted {
                     // The tangent then corrects from the extrapolated state to `st`; an FE gap
                     // field follows the journal to the extrapolated state first.
                     if let Some(last) = self.tangent_state {
@@ -1142,6 +1163,24 @@ impl FilmSolver {
             }
         }
         self.predict(st);
+    }
+
+    /// The universal variable (film) of the last accepted time step, in the layout the
+    /// workspace solves on (the mirror half or the full grid); `None` outside a transient.
+    pub fn accepted_film(&self) -> Option<&[f64]> {
+        self.transient.as_ref().map(|tr| tr.u_accepted.as_slice())
+    }
+
+    /// Tells the next time step's predictor how the film and the journal state are expected
+    /// to change over the step: `du` in the layout of [`Self::accepted_film`], `ds` =
+    /// [Δe_x, Δe_y, Δγ_x, Δγ_y] (m, rad). The step then starts from the last accepted level
+    /// plus this change (and the tangent from there to the trial state) instead of the last
+    /// two levels extrapolated in time. Used once; ignored when the layout has changed.
+    ///
+    /// Why: once an engine cycle has been run, the same step of the previous cycle knows
+    /// where the cavitation fronts go, which the extrapolation does not.
+    pub fn expect_step_change(&mut self, du: Vec<f64>, ds: [f64; 4]) {
+        self.expected_change = Some((du, ds));
     }
 
     /// The transient's old time levels, to return to after a failed attempt at a step that

@@ -398,8 +398,10 @@ pub fn default_optimization_study() -> String {
 /// (session 21: tilted journals' edge films grid-converged; aligned h_min lower by up to
 /// e·Δθ²/8); 8: the position Newton limits the film's approach per iteration as the
 /// bordered step does (session 23: converged answers within 1.2e-7 relative, the default
-/// study's one failing coarse-grid evaluation now runs).
-pub const MODEL_REVISION: u32 = 8;
+/// study's one failing coarse-grid evaluation now runs); 9: from the second cycle on a grid,
+/// time steps start from the change the same step made in the last cycle (session 25:
+/// converged answers within the step tolerances, reached in fewer iterations).
+pub const MODEL_REVISION: u32 = 9;
 
 /// What decides one evaluation besides the design and the grid and step: hashed by
 /// [`Study::model_key`].
