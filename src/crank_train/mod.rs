@@ -132,6 +132,8 @@ pub struct CrankTrainSettings {
     /// extrapolated in time. It changes the path of each step's Newton iteration, not the
     /// converged step. Measured at 1900 rpm on 24 × 240 at 4°: the second cycle's train
     /// Newton iterations 1207 → 760, support solves 9485 → 6580 (BENCHMARKS.md, session 25).
+    /// It keeps the last cycle's accepted levels: steps + 1 of every film (58 MB for seven
+    /// 24 × 240 films at 4°). Not where the last cycle's step was still in the load ramp.
     pub previous_cycle_predictor: bool,
 }
 

@@ -60,7 +60,9 @@ pub struct CycleSettings {
     /// the step takes them. It changes the path of each step's Newton iteration, not the
     /// converged step. Measured on the representative bearing, 24 × 240 at 1°: the second
     /// cycle's bordered iterations 2151 → 1606, factorizations 1984 → 1280 (BENCHMARKS.md,
-    /// session 25). Not for journals under a moment (their steps keep the extrapolation).
+    /// session 25). Not for journals under a moment (their steps keep the extrapolation). It
+    /// keeps the last cycle's accepted films: steps + 1 fields of the grid solved on (17 MB
+    /// for 24 × 240 on its mirror half at 1°).
     pub previous_cycle_predictor: bool,
 }
 

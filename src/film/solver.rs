@@ -1177,8 +1177,9 @@ impl FilmSolver {
     /// plus this change (and the tangent from there to the trial state) instead of the last
     /// two levels extrapolated in time. Used once; ignored when the layout has changed.
     ///
-    /// Why: once an engine cycle has been run, the same step of the previous cycle knows
-    /// where the cavitation fronts go, which the extrapolation does not.
+    /// Why: a caller that has solved a similar step before (under a periodic load, the same
+    /// step one period earlier) knows where the cavitation fronts go, which the extrapolation
+    /// does not.
     pub fn expect_step_change(&mut self, du: Vec<f64>, ds: [f64; 4]) {
         self.expected_change = Some((du, ds));
     }
