@@ -730,13 +730,7 @@ impl Train<'_> {
                     .par_iter_mut()
                     .zip(states.par_iter().zip(next.par_iter()))
                     .map(|(s, (a, b))| {
-                        let ds = [
-                            b.ex_m - a.ex_m,
-                            b.ey_m - a.ey_m,
-                            b.tilt_x - a.tilt_x,
-                            b.tilt_y - a.tilt_y,
-                        ];
-                        s.bordered_advance(damping, ds, b)?;
+                        s.bordered_advance(damping, b.minus(a), b)?;
                         Ok(s.bordered_evaluate())
                     })
                     .collect()
@@ -1153,8 +1147,7 @@ fn march<S: JournalSupport>(
                     for (((s, m), a), b) in supports.iter_mut().zip(&train.maps).zip(f0).zip(f1) {
                         if let (Some(a), Some(b)) = (a, b) {
                             let du: Vec<f64> = b.iter().zip(a).map(|(x, y)| x - y).collect();
-                            let (sa, sb) = (m.state(q0).to_array(), m.state(q1).to_array());
-                            let ds = [sb[0] - sa[0], sb[1] - sa[1], sb[2] - sa[2], sb[3] - sa[3]];
+                            let ds = m.state(q1).minus(&m.state(q0));
                             s.expect_step_change(du, ds);
                         }
                     }

@@ -450,8 +450,7 @@ fn march(
             let guess = match same_step {
                 Some(((u0, s0), (u1, s1))) => {
                     let du: Vec<f64> = u1.iter().zip(u0).map(|(a, b)| a - b).collect();
-                    let (a, b) = (s1.to_array(), s0.to_array());
-                    let ds = [a[0] - b[0], a[1] - b[1], a[2] - b[2], a[3] - b[3]];
+                    let ds = s1.minus(s0);
                     solver.expect_step_change(du, ds);
                     JournalState::at(state.ex_m + ds[0], state.ey_m + ds[1])
                 }

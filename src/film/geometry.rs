@@ -517,6 +517,26 @@ impl JournalState {
         [self.ex_m, self.ey_m, self.tilt_x, self.tilt_y]
     }
 
+    /// self − other as [Δe_x, Δe_y, Δγ_x, Δγ_y] (m, rad).
+    pub fn minus(&self, other: &JournalState) -> [f64; 4] {
+        [
+            self.ex_m - other.ex_m,
+            self.ey_m - other.ey_m,
+            self.tilt_x - other.tilt_x,
+            self.tilt_y - other.tilt_y,
+        ]
+    }
+
+    /// The state moved by `ds` = [Δe_x, Δe_y, Δγ_x, Δγ_y] (m, rad).
+    pub fn moved_by(&self, ds: [f64; 4]) -> Self {
+        Self {
+            ex_m: self.ex_m + ds[0],
+            ey_m: self.ey_m + ds[1],
+            tilt_x: self.tilt_x + ds[2],
+            tilt_y: self.tilt_y + ds[3],
+        }
+    }
+
     /// Rotates the state by `angle` (positive in the θ sense).
     pub fn rotated(&self, angle: f64) -> Self {
         let (s, c) = angle.sin_cos();

@@ -1142,13 +1142,7 @@ impl FilmSolver {
                         for ((x, a), d) in self.u.iter_mut().zip(&tr.u_accepted).zip(&du) {
                             *x = a + d;
                         }
-                        let a = tr.state_accepted;
-                        Some(JournalState {
-                            ex_m: a.ex_m + ds[0],
-                            ey_m: a.ey_m + ds[1],
-                            tilt_x: a.tilt_x + ds[2],
-                            tilt_y: a.tilt_y + ds[3],
-                        })
+                        Some(tr.state_accepted.moved_by(ds))
                     }
                     _ => tr.extrapolate(tr.dt_s, &mut self.u),
                 };
@@ -1156,7 +1150,7 @@ impl FilmSolver {
                     // The tangent then corrects from the extrapolated state to `st`; an FE gap
                     // field follows the journal to the extrapolated state first.
                     if let Some(last) = self.tangent_state {
-                        self.move_nl_delta(&state_difference(&s_ex, &last));
+                        self.move_nl_delta(&s_ex.minus(&last));
                         self.tangent_state = Some(s_ex);
                     }
                 }
@@ -1228,7 +1222,7 @@ impl FilmSolver {
             return;
         };
         let n = self.u.len();
-        let ds = state_difference(st, &last);
+        let ds = st.minus(&last);
         for (col, d) in ds.iter().enumerate().take(self.tangent_cols) {
             if *d != 0.0 {
                 let t = &self.tangent[col * n..(col + 1) * n];
@@ -2651,12 +2645,6 @@ impl MaxLanes {
 #[inline(always)]
 fn bdf2_old_level(m_n: f64, m_nm1: f64) -> f64 {
     2.0 * m_n - 0.5 * m_nm1
-}
-
-/// a − b over the journal state [e_x, e_y, γ_x, γ_y].
-fn state_difference(a: &JournalState, b: &JournalState) -> [f64; 4] {
-    let (a, b) = (a.to_array(), b.to_array());
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2], a[3] - b[3]]
 }
 
 /// Whether the problem is mirror-symmetric about the mid-plane for an aligned journal: an even
