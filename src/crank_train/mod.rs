@@ -1227,11 +1227,14 @@ fn march<S: JournalSupport>(
                     }
                 }
             };
-            // The kept state's friction and flows (the trials' were left out).
+            // The kept state's friction and flows (the trials' were left out), in a cycle
+            // that may be the one reported: periodicity is judged from the second cycle on,
+            // so the first one's records are replaced unless it is the last.
+            let reportable = cycle > 1 || settings.max_cycles == 1;
             let done: Vec<Result<FilmSolution, FilmError>> = supports
                 .par_iter_mut()
                 .zip(std::mem::take(&mut step.sols))
-                .map(|(s, sol)| s.complete(sol))
+                .map(|(s, sol)| if reportable { s.complete(sol) } else { Ok(sol) })
                 .collect();
             for (j, r) in done.into_iter().enumerate() {
                 step.sols.push(r.map_err(|source| CrankTrainError::Support {

@@ -42,6 +42,15 @@ const WEIGHTS: [f64; 6] = [
 /// switch changes nothing a force balance can see.
 const QUADRATURE_LAMBDA: f64 = 6.0;
 
+/// Cells whose gap is this many σ or more carry no asperity load. There the exact model
+/// gives p_a = K·F_{5/2}(λ) ≤ 1.4e-53·K (K ≈ 2.4e-4·E*: below 1e-45 Pa for E* up to
+/// 3e11 Pa), far below the round-off of any film pressure or of a sum of asperity loads
+/// that has a cell nearer contact (F_{5/2} falls by e^(−λ²/2)). Evaluating it (a table and an
+/// exponential, or two exponentials and a series past λ = 37) was 4 % of a tilted film's
+/// instructions, where most cells are 15σ or more from contact (BENCHMARKS.md, session 26).
+/// The paper's fit is zero beyond 4σ anyway.
+const NEGLIGIBLE_LAMBDA: f64 = 15.0;
+
 /// Largest change of gap, in σ, across one sub-interval of the composite rule. Six points
 /// integrate the Greenwood–Tripp pressure over 2σ to about 1e-7 relative.
 const SUBINTERVAL_SIGMA: f64 = 2.0;
@@ -65,6 +74,9 @@ pub(crate) struct CellAsperity {
 impl CellAsperity {
     /// A cell of uniform gap `h`: the centre value, no moments.
     pub fn uniform(contact: &Contact, h: f64, sigma: f64) -> Self {
+        if h >= NEGLIGIBLE_LAMBDA * sigma {
+            return Self::default();
+        }
         let (p0, d0) = contact.pressure_and_derivative(h, sigma);
         Self {
             p0,
