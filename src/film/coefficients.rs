@@ -79,14 +79,13 @@ pub(crate) struct CoefficientTable {
     exact: Exact,
     closed_form: bool,
     h0: f64,
-    dh: f64,
-    /// 1/dh (the lookup multiplies: three divisions per lookup were a tenth of a geometry
-    /// update).
+    /// 1/dh of the fine intervals (the lookup multiplies: three divisions per lookup were a
+    /// tenth of a geometry update).
     inv_dh: f64,
-    /// Intervals of spacing `dh` from `h0` up to `h_split`; above, spacing `dh_c`.
+    /// Intervals of spacing dh from `h0` up to `h_split`; above, spacing dh_c (1/dh_c:
+    /// `inv_dh_c`).
     n_fine: usize,
     h_split: f64,
-    dh_c: f64,
     inv_dh_c: f64,
     /// Intervals above `h_split`, as a float (the lookup's range check).
     n_coarse: f64,
@@ -120,29 +119,24 @@ struct Intervals {
     shear_fp: Vec<Two>,
 }
 
-/// The cubic Hermite basis at one h: weights of [`One`]'s four numbers for the value and for
-/// the derivative.
+/// Where h lies in its interval: t ∈ [0, 1) and 1/Δh of the interval.
 #[derive(Clone, Copy)]
 struct Basis {
-    h00: f64,
-    h10: f64,
-    h01: f64,
-    h11: f64,
-    d00: f64,
-    d10: f64,
-    d01: f64,
-    d11: f64,
-    dh: f64,
+    t: f64,
+    inv_dh: f64,
 }
 
 impl Basis {
-    /// Value and derivative from one function's four numbers.
+    /// Value and derivative (per metre) of one function from its interval's polynomial
+    /// coefficients [a₀, a₁, a₂, a₃] in t, by Horner's rule: 6 multiplications and 5
+    /// additions, where the Hermite basis in the nodal values took 20 and 17 (its weights
+    /// were a tenth of a tilted film's instructions, BENCHMARKS.md, session 26).
     #[inline(always)]
     fn apply(&self, r: &[f64]) -> (f64, f64) {
-        let dh = self.dh;
+        let t = self.t;
         (
-            self.h00 * r[0] + self.h10 * dh * r[1] + self.h01 * r[2] + self.h11 * dh * r[3],
-            self.d00 * r[0] + self.d10 * r[1] + self.d01 * r[2] + self.d11 * r[3],
+            ((r[3] * t + r[2]) * t + r[1]) * t + r[0],
+            ((3.0 * r[3] * t + 2.0 * r[2]) * t + r[1]) * self.inv_dh,
         )
     }
 }
@@ -173,11 +167,9 @@ impl CoefficientTable {
                 exact,
                 closed_form,
                 h0: 0.0,
-                dh: 1.0,
                 inv_dh: 1.0,
                 n_fine: 0,
                 h_split: 0.0,
-                dh_c: 1.0,
                 inv_dh_c: 1.0,
                 n_coarse: 0.0,
                 intervals: Intervals::default(),
@@ -231,8 +223,19 @@ impl CoefficientTable {
             })
             .collect();
         let mut intervals = Intervals::default();
-        for (a, b) in nodes.iter().zip(nodes.iter().skip(1)) {
-            let one = |k: usize| [a[k], a[k + NF], b[k], b[k + 2 * NF]];
+        for (i, (a, b)) in nodes.iter().zip(nodes.iter().skip(1)).enumerate() {
+            let step = if i < n_fine { dh } else { dh_c };
+            // The cubic Hermite interpolant of value and one-sided derivative at both nodes,
+            // as a polynomial in t = (h − hᵢ)/Δh.
+            let one = |k: usize| {
+                let (v0, m0, v1, m1) = (a[k], a[k + NF] * step, b[k], b[k + 2 * NF] * step);
+                [
+                    v0,
+                    m0,
+                    3.0 * (v1 - v0) - 2.0 * m0 - m1,
+                    2.0 * (v0 - v1) + m0 + m1,
+                ]
+            };
             let two = |k: usize, l: usize| {
                 let (x, y) = (one(k), one(l));
                 [x[0], x[1], x[2], x[3], y[0], y[1], y[2], y[3]]
@@ -246,11 +249,9 @@ impl CoefficientTable {
             exact,
             closed_form,
             h0,
-            dh,
             inv_dh: 1.0 / dh,
             n_fine,
             h_split,
-            dh_c,
             inv_dh_c: 1.0 / dh_c,
             n_coarse: (intervals.ht.len() - n_fine) as f64,
             intervals,
@@ -343,10 +344,10 @@ impl CoefficientTable {
         }
     }
 
-    /// The interval of h and the Hermite basis there; `None` outside the table.
+    /// The interval of h and where h lies in it; `None` outside the table.
     #[inline(always)]
     fn locate(&self, h: f64) -> Option<(usize, Basis)> {
-        let (mut i, mut t, mut dh, mut inv_dh) = (0, 0.0, self.dh, self.inv_dh);
+        let (mut i, mut t, mut inv_dh) = (0, 0.0, self.inv_dh);
         let mut fine = false;
         if h < self.h_split {
             let x = (h - self.h0) * inv_dh;
@@ -370,25 +371,9 @@ impl CoefficientTable {
             }
             // SAFETY: 0 ≤ x < n_coarse here, finite and in range of usize.
             let j = unsafe { x.to_int_unchecked::<usize>() };
-            (i, t, dh, inv_dh) = (self.n_fine + j, x - j as f64, self.dh_c, self.inv_dh_c);
+            (i, t, inv_dh) = (self.n_fine + j, x - j as f64, self.inv_dh_c);
         }
-        // Cubic Hermite basis and its derivative.
-        let t2 = t * t;
-        let t3 = t2 * t;
-        Some((
-            i,
-            Basis {
-                h00: 2.0 * t3 - 3.0 * t2 + 1.0,
-                h10: t3 - 2.0 * t2 + t,
-                h01: -2.0 * t3 + 3.0 * t2,
-                h11: t3 - t2,
-                d00: (6.0 * t2 - 6.0 * t) * inv_dh,
-                d10: 3.0 * t2 - 4.0 * t + 1.0,
-                d01: (-6.0 * t2 + 6.0 * t) * inv_dh,
-                d11: 3.0 * t2 - 2.0 * t,
-                dh,
-            },
-        ))
+        Some((i, Basis { t, inv_dh }))
     }
 
     /// The smooth Newtonian film's closed forms (H³ and H).
@@ -483,7 +468,7 @@ mod tests {
                 );
             }
             // Derivative consistent with the interpolant (finite difference of eval).
-            let d = 1e-4 * t.dh;
+            let d = 1e-4 / t.inv_dh;
             let fd = (t.eval(h + d).hc - t.eval(h - d).hc) / (2.0 * d);
             assert!(
                 (fd - v.dhc).abs() <= 1e-5 * v.dhc.abs() + 1e-3,

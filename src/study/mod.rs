@@ -401,8 +401,9 @@ pub fn default_optimization_study() -> String {
 /// study's one failing coarse-grid evaluation now runs); 9: from the second cycle on a grid,
 /// time steps start from the change the same step made in the last cycle (session 25:
 /// converged answers within the step tolerances, reached in fewer iterations); 10: no
-/// asperity load in cells 15σ or more from contact (session 26: asperity loads below 1e-45 Pa
-/// are now zero; every other answer bit-identical).
+/// asperity load in cells 15σ or more from contact, the coefficient table's cubics evaluated
+/// by Horner's rule (session 26: asperity loads below 1e-45 Pa are now zero, every other
+/// answer within 1e-10 relative, round-off).
 pub const MODEL_REVISION: u32 = 10;
 
 /// What decides one evaluation besides the design and the grid and step: hashed by

@@ -26,6 +26,13 @@ pub fn compare(a: &FilmSolution, b: &FilmSolution, length_m: f64) -> f64 {
         .abs()
         .max(b.supply_flow_m3_s.abs())
         .max(1e-12);
+    // A film symmetric about the mid-plane has its minimum at two mirror-image places at
+    // once (an aligned journal's two edges), and round-off picks one: the same place then.
+    let z_a = if a.h_min_z_m != 0.0 && (a.h_min_z_m + b.h_min_z_m).abs() <= 1e-9 * length_m {
+        -a.h_min_z_m
+    } else {
+        a.h_min_z_m
+    };
     let mut v = vec![
         ("Fx", a.force_n[0], b.force_n[0], fscale),
         ("Fy", a.force_n[1], b.force_n[1], fscale),
@@ -45,7 +52,7 @@ pub fn compare(a: &FilmSolution, b: &FilmSolution, length_m: f64) -> f64 {
         ),
         ("h_min", a.h_min_m, b.h_min_m, 1e-12),
         ("h_min_theta", a.h_min_theta_rad, b.h_min_theta_rad, 1.0),
-        ("h_min_z", a.h_min_z_m, b.h_min_z_m, length_m),
+        ("h_min_z", z_a, b.h_min_z_m, length_m),
         ("p_max", a.p_max_pa, b.p_max_pa, 1.0),
         ("pa_max", a.p_asperity_max_pa, b.p_asperity_max_pa, 1e3),
         ("contact", a.contact_ratio, b.contact_ratio, 1e-3),
