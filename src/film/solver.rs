@@ -1625,45 +1625,49 @@ impl FilmSolver {
             .as_ref()
             .map_or(0.0, |tr| tr.a0() * self.storage_coefficient(tr.dt_s));
         let p = &self.pattern;
-        let v = &mut self.values;
-        for (c, nb) in p.neighbours.iter().enumerate() {
-            let slots = &p.slots[c];
-            for &s in slots.iter() {
-                if s != NONE {
-                    v[s] = 0.0;
+        let v = &mut self.values[..];
+        // Every slot belongs to one column (cell): zeroing them all first is zeroing each
+        // column's before it is written.
+        v.fill(0.0);
+        let (u, is_supply) = (&self.u[..], &self.is_supply[..]);
+        let (t_th, t_z, a_th, ht) = (
+            &self.t_th[..],
+            &self.t_z[..],
+            &self.a_th[..],
+            &self.ht_cell[..],
+        );
+        for j in 0..nc {
+            let base = j * (nz + 1);
+            for k in 0..nz {
+                let c = j * nz + k;
+                let (nb, slots) = (&p.neighbours[c], &p.slots[c]);
+                if is_supply[c] {
+                    v[slots[SELF]] = 1.0;
+                    continue;
                 }
-            }
-            if self.is_supply[c] {
-                v[slots[SELF]] = 1.0;
-                continue;
-            }
-            let j = c / nz;
-            let k = c % nz;
-            let jm_cell = nb[JM];
-            if self.u[c] >= 0.0 {
-                // Pressure column: Poiseuille transmissibilities.
-                let t_jp = self.t_th[c];
-                let t_jm = self.t_th[jm_cell];
-                let base = j * (nz + 1);
-                let t_km = self.t_z[base + k];
-                let t_kp = self.t_z[base + k + 1];
-                v[slots[SELF]] = t_jp + t_jm + t_km + t_kp;
-                for (d, t) in [(JM, t_jm), (JP, t_jp), (KM, t_km), (KP, t_kp)] {
-                    let r = nb[d];
-                    if r != NONE && !self.is_supply[r] {
-                        v[slots[d]] = -t;
+                if u[c] >= 0.0 {
+                    // Pressure column: Poiseuille transmissibilities.
+                    let t_jp = t_th[c];
+                    let t_jm = t_th[nb[JM]];
+                    let t_km = t_z[base + k];
+                    let t_kp = t_z[base + k + 1];
+                    v[slots[SELF]] = t_jp + t_jm + t_km + t_kp;
+                    for (d, t) in [(JM, t_jm), (JP, t_jp), (KM, t_km), (KP, t_kp)] {
+                        let r = nb[d];
+                        if r != NONE && !is_supply[r] {
+                            v[slots[d]] = -t;
+                        }
+                    }
+                } else {
+                    // Cavitated column: upwind transport (and storage) of the fill fraction.
+                    let a = KAPPA * a_th[c];
+                    v[slots[SELF]] = a + storage * KAPPA * ht[c];
+                    // (`storage` includes the leading BDF coefficient.)
+                    if !is_supply[nb[JP]] {
+                        v[slots[JP]] = -a;
                     }
                 }
-            } else {
-                // Cavitated column: upwind transport (and storage) of the fill fraction.
-                let a = KAPPA * self.a_th[c];
-                v[slots[SELF]] = a + storage * KAPPA * self.ht_cell[c];
-                // (`storage` includes the leading BDF coefficient.)
-                if !self.is_supply[nb[JP]] {
-                    v[slots[JP]] = -a;
-                }
             }
-            let _ = nc;
         }
         if let Some(cm) = self.compliance {
             self.add_elastic_jacobian(cm, storage);
