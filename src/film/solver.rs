@@ -1388,6 +1388,9 @@ impl FilmSolver {
         let s_speed = omega / self.omega_ref;
         let d_theta = self.d_theta;
         let d_zeta = self.d_zeta;
+        // The axial faces' scale, once (a division per face was 3 % of a tilted film's
+        // geometry update).
+        let z_ratio = d_theta / d_zeta;
         let table = &self.coefficients;
         let mut h_min = f64::INFINITY;
         // Elastic shell: δ = δ_fixed + C·p(u) from the current pressure (hydrodynamic only;
@@ -1450,12 +1453,12 @@ impl FilmSolver {
                     if kf == nz && mirror_face {
                         t_z[idx] = 0.0;
                         dt_z[idx] = 0.0;
-                        t_mid[j] = kz * d_theta / d_zeta;
+                        t_mid[j] = kz * z_ratio;
                         continue;
                     }
                     let edge = if kf == 0 || kf == nz { 2.0 } else { 1.0 } * zf;
-                    t_z[idx] = edge * kz * d_theta / d_zeta;
-                    dt_z[idx] = edge * dkz * d_theta / d_zeta;
+                    t_z[idx] = edge * kz * z_ratio;
+                    dt_z[idx] = edge * dkz * z_ratio;
                 }
             }
             self.h_cell_min = h_min;
@@ -1505,7 +1508,7 @@ impl FilmSolver {
                     t_z[idx] = 0.0;
                     dt_z[idx] = 0.0;
                     let hf = gap(cc, sc, z) + delta.map_or(0.0, |d| d[j * nz + nz - 1]);
-                    t_mid[j] = table.axial_face(hf).0 * d_theta / d_zeta;
+                    t_mid[j] = table.axial_face(hf).0 * z_ratio;
                     continue;
                 }
                 let (dface, edge) = if kf == 0 {
@@ -1521,8 +1524,8 @@ impl FilmSolver {
                 let hf = gap(cc, sc, z) + dface;
                 let (kz, dkz) = table.axial_face(hf);
                 let edge = edge * z_face_factor[kf];
-                t_z[idx] = edge * kz * d_theta / d_zeta;
-                dt_z[idx] = edge * dkz * d_theta / d_zeta;
+                t_z[idx] = edge * kz * z_ratio;
+                dt_z[idx] = edge * dkz * z_ratio;
             }
         }
         self.h_cell_min = h_min;
@@ -2104,7 +2107,8 @@ impl FilmSolver {
     /// dp/du of a cell (u = q/p_ref): p_ref·η(p)/η(0); 0 where the film is cavitated or fed.
     pub(crate) fn dp_du(&self, c: usize) -> f64 {
         if self.u[c] > 0.0 && !self.is_supply[c] {
-            self.p_ref * self.problem.viscosity.pressure_factor(self.pressure_of(c))
+            let q = self.u[c] * self.p_ref;
+            self.p_ref * self.problem.viscosity.pressure_factor_of_reduced(q)
         } else {
             0.0
         }

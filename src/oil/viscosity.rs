@@ -354,6 +354,25 @@ impl FilmViscosity {
         }
     }
 
+    /// η(p)/η(0) at the pressure of reduced pressure `q_pa` (Pa), that is
+    /// [`FilmViscosity::pressure_factor`] of [`FilmViscosity::pressure_of_reduced`]: below the
+    /// limit e^(αp) = 1/(1 − αq) exactly, so one division and one exponential (the cap) in
+    /// place of three transcendental functions (dp/du of every pressurised cell in every
+    /// linearization, BENCHMARKS.md session 26).
+    pub fn pressure_factor_of_reduced(&self, q_pa: f64) -> f64 {
+        let a = self.alpha_per_pa;
+        if a <= 0.0 {
+            return self.pressure_factor(self.pressure_of_reduced(q_pa));
+        }
+        let cap = (a * self.barus_limit_pa).exp();
+        let d = 1.0 - a * q_pa;
+        if d > 0.0 {
+            (1.0 / d).min(cap)
+        } else {
+            cap
+        }
+    }
+
     /// The shear-thinning factor alone at `shear_rate_per_s` (1/s); 1 without a Cross model.
     pub fn shear_factor(&self, shear_rate_per_s: f64) -> f64 {
         self.cross.map_or(1.0, |c| c.factor(shear_rate_per_s))
@@ -363,6 +382,34 @@ impl FilmViscosity {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn pressure_factor_of_reduced_is_the_factor_at_the_pressure() {
+        // Below, at and above a Barus limit, and with the pure law: the closed form against
+        // the composition, to round-off (a few ulps of the exponential and the logarithm).
+        for limit in [0.5e9, f64::INFINITY] {
+            let v = FilmViscosity {
+                eta0_pas: 0.007,
+                alpha_per_pa: 1.5e-8,
+                cross: None,
+                barus_limit_pa: limit,
+            };
+            for p in [0.0, 1e6, 1e8, 0.3e9, 0.5e9, 0.7e9, 2e9] {
+                if limit.is_infinite() && p > 1e9 {
+                    continue;
+                }
+                let q = v.reduced_pressure(p);
+                let (a, b) = (
+                    v.pressure_factor_of_reduced(q),
+                    v.pressure_factor(v.pressure_of_reduced(q)),
+                );
+                assert!(
+                    (a - b).abs() <= 1e-12 * b,
+                    "limit {limit:e}, p {p:e}: {a} vs {b}"
+                );
+            }
+        }
+    }
 
     /// physics.md §2 constants.
     const V15W40: Vogel = Vogel {
