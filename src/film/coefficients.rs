@@ -129,8 +129,8 @@ struct Basis {
 impl Basis {
     /// Value and derivative (per metre) of one function from its interval's polynomial
     /// coefficients [a₀, a₁, a₂, a₃] in t, by Horner's rule: 6 multiplications and 5
-    /// additions, where the Hermite basis in the nodal values took 20 and 17 (its weights
-    /// were a tenth of a tilted film's instructions, BENCHMARKS.md, session 26).
+    /// additions, where the Hermite basis in the nodal values took 20 and 17 (the table was
+    /// a tenth of a coupled run's instructions, BENCHMARKS.md, session 26).
     #[inline(always)]
     fn apply(&self, r: &[f64]) -> (f64, f64) {
         let t = self.t;

@@ -1388,8 +1388,7 @@ impl FilmSolver {
         let s_speed = omega / self.omega_ref;
         let d_theta = self.d_theta;
         let d_zeta = self.d_zeta;
-        // The axial faces' scale, once (a division per face was 3 % of a tilted film's
-        // geometry update).
+        // The axial faces' scale, once (it was two divisions per face).
         let z_ratio = d_theta / d_zeta;
         let table = &self.coefficients;
         let mut h_min = f64::INFINITY;
