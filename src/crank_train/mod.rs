@@ -83,6 +83,11 @@ use std::time::Instant;
 /// Newton step.
 const BORDERED_MAX_ITERATIONS: usize = 15;
 
+/// The first cycle on the supports' own grids whose periodicity is judged: the first one
+/// starts from the start-up's films carried over from coarser grids (or from rest), so its
+/// records are replaced unless it is the last one run.
+const FIRST_JUDGED_CYCLE: usize = 2;
+
 /// Film residual tolerance of a bordered step (relative, or the film's own if looser), as
 /// the single bearing's bordered step ([`crate::film::StepSettings::film_tolerance`]): a
 /// film residual of 1e-8 moves its force by about 1e-8 of the load, far inside the step's
@@ -1228,9 +1233,8 @@ fn march<S: JournalSupport>(
                 }
             };
             // The kept state's friction and flows (the trials' were left out), in a cycle
-            // that may be the one reported: periodicity is judged from the second cycle on,
-            // so the first one's records are replaced unless it is the last.
-            let reportable = cycle > 1 || settings.max_cycles == 1;
+            // that may be the one reported.
+            let reportable = cycle >= FIRST_JUDGED_CYCLE || cycle == settings.max_cycles;
             let done: Vec<Result<FilmSolution, FilmError>> = supports
                 .par_iter_mut()
                 .zip(std::mem::take(&mut step.sols))
@@ -1317,7 +1321,7 @@ fn march<S: JournalSupport>(
                 "crank train cycle {cycle}: residual {residual:.3e}, Newton iterations {newton}, support solves {solves}"
             );
         }
-        if cycle >= 2 && residual <= settings.periodicity_tolerance {
+        if cycle >= FIRST_JUDGED_CYCLE && residual <= settings.periodicity_tolerance {
             result.periodic = true;
             break;
         }
