@@ -693,9 +693,20 @@ fn steady_dimensional(a: &SteadyArgs) -> Result<()> {
             eps_max,
             ..
         }) => {
+            let how = if eps_max > 1.0 {
+                format!(
+                    "the film and the asperity contact together carry about {capacity_n:.0} N \
+                     at ε = {eps_max:.4}, 2σ into the asperities, the deepest approach the \
+                     contact model admits"
+                )
+            } else {
+                format!(
+                    "allowed below about {capacity_n:.0} N (the load at ε = {eps_max}), or give \
+                     --roughness-um for mixed lubrication"
+                )
+            };
             return Err(bad(format!(
-                "--load-n = {w}: a smooth film cannot carry this load at these conditions; \
-                 allowed below about {capacity_n:.0} N (the load at ε = {eps_max}), or give --roughness-um for mixed lubrication"
+                "--load-n = {w}: the film cannot carry this load at these conditions; {how}"
             )));
         }
         Err(e) => return Err(film_error_to_input(e)),

@@ -150,6 +150,25 @@ fn bad_input_is_a_clear_error_with_exit_code_2() {
         &with(&["--clearance-um", "50", "--load-n", "1e9"]),
         "--load-n",
     );
+    // A rough film too: its asperity contact carries more, but not beyond 2σ of
+    // interference, where the contact model ends. The message names the load it carries there.
+    let rough = with(&[
+        "--clearance-um",
+        "50",
+        "--load-n",
+        "1e9",
+        "--roughness-um",
+        "0.5",
+        "--grid",
+        "12x120",
+    ]);
+    assert_input_error(&rough, "--load-n");
+    let out = lubeopt(&rough);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("2σ into the asperities") && err.contains("ε = 1.0200"),
+        "{err}"
+    );
     assert_input_error(
         &with(&["--clearance-um", "50", "--load-n", "1000", "--grid", "2x8"]),
         "--grid",

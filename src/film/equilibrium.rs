@@ -85,8 +85,11 @@ fn ocvirk_guess(solver: &FilmSolver, w: f64) -> (f64, f64) {
 /// short-bearing (Ocvirk) solution. The position Newton uses approximate (chord)
 /// sensitivities, so those in the returned solution are approximate too; re-solve with
 /// [`super::SensitivityMode::Exact`] where exact ones are needed. Returns
-/// [`FilmError::LoadNotCarried`] when a smooth film would need ε > [`SMOOTH_EPS_MAX`], and
-/// [`FilmError::NotConverged`] if the position iteration fails.
+/// [`FilmError::LoadNotCarried`] when the load needs the journal beyond the admissible
+/// region (a smooth film: ε > [`SMOOTH_EPS_MAX`]; a rough one, whose iteration failed: more
+/// than twice the load film and asperities carry along the load 2σ into the asperities, where
+/// the Greenwood–Tripp model ends), and [`FilmError::NotConverged`] if the position iteration
+/// fails otherwise.
 pub fn solve_equilibrium(
     solver: &mut FilmSolver,
     load: LoadTarget,
@@ -144,7 +147,30 @@ pub fn solve_equilibrium(
     };
     settings_film.tilt_sensitivities = false;
     solver.set_settings(settings_film);
-    let result = position_newton(solver, load, state, settings, factorizations, wmag, None);
+    let mut result = position_newton(solver, load, state, settings, factorizations, wmag, None);
+    if let Err(FilmError::NotConverged { .. }) = result {
+        // A load far beyond what the film and its asperity contact carry at the admissible
+        // limit is said to be so. A rough film's force error then stays near 1 all the way
+        // there, the damping shrinks the steps, and the limit is not reached within the
+        // iterations (a 1e9 N load on the benchmark bearing stopped at e/c ≈ 1.009 of the
+        // admissible 1.018). Probed along the load, with a factor 2 of margin for the
+        // attitude: a load near the capacity keeps the "did not converge".
+        let sigma = solver.problem().roughness.sigma_m();
+        if sigma > 0.0 {
+            let e = (c + 2.0 * sigma) * (1.0 - 1e-3);
+            let (ux, uy) = (w[0] / wmag, w[1] / wmag);
+            if let Ok(sol) = solver.solve(&JournalState::at(e * ux, e * uy)) {
+                let carried = sol.force_n[0].hypot(sol.force_n[1]);
+                if carried < 0.5 * wmag {
+                    result = Err(FilmError::LoadNotCarried {
+                        load_n: wmag,
+                        capacity_n: carried,
+                        eps_max: 1.0 + 2.0 * sigma / c,
+                    });
+                }
+            }
+        }
+    }
     solver.set_settings(caller_settings);
     result
 }

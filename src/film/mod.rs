@@ -158,16 +158,17 @@ pub enum FilmError {
         /// Final scaled residual (max-norm).
         residual: f64,
     },
-    /// A smooth film cannot carry the load within the admissible eccentricity.
+    /// The film (with its asperity contact, if rough) cannot carry the load within the
+    /// admissible eccentricity: ε ≤ 0.99 for a smooth film, e ≤ c + 2σ for a rough one.
     #[error(
-        "a smooth film cannot carry {load_n:.6e} N: about {capacity_n:.6e} N at ε = {eps_max}"
+        "the film cannot carry {load_n:.6e} N: about {capacity_n:.6e} N at ε = {eps_max:.4}, the admissible limit"
     )]
     LoadNotCarried {
         /// The load asked for, N.
         load_n: f64,
         /// The load carried at the admissible limit, N.
         capacity_n: f64,
-        /// The admissible eccentricity-ratio limit.
+        /// The admissible eccentricity-ratio limit (1 + 2σ/c for a rough film).
         eps_max: f64,
     },
     /// Barus pressure–viscosity diverged (α·q ≥ 1): the pressure exceeds the model's range.
