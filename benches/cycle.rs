@@ -54,10 +54,13 @@ fn cycle(c: &mut Criterion) {
             max_cycles,
             ..Default::default()
         };
+        // On a worker of a two-thread pool, as `lubeopt transient` runs: the film then writes
+        // its position derivatives on the second core beside each factorization.
+        let pool = rayon::ThreadPoolBuilder::new().build().unwrap();
         g.bench_function(name, |b| {
             b.iter(|| {
                 let mut s = FilmSolver::with_problem(bearing(grid), film_settings).unwrap();
-                black_box(run_cycles(&mut s, &diagram, settings, |_| {}).unwrap())
+                black_box(pool.install(|| run_cycles(&mut s, &diagram, settings, |_| {}).unwrap()))
             })
         });
     }

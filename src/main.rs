@@ -848,8 +848,12 @@ fn transient(a: &TransientArgs) -> Result<()> {
         journal_mass_kg: a.journal_mass_kg,
         ..Default::default()
     };
-    let res = run_cycles(&mut solver, &diagram, settings, |f| {
-        bar.set_position((f * 1000.0) as u64)
+    // On a worker of a pool, so that the film's factorizations can share the second core
+    // (the position derivatives are written beside them).
+    let res = thread_pool(None)?.install(|| {
+        run_cycles(&mut solver, &diagram, settings, |f| {
+            bar.set_position((f * 1000.0) as u64)
+        })
     })?;
     bar.finish_and_clear();
     let s = &res.summary;

@@ -502,3 +502,40 @@ fn journal_inertia_adds_the_centripetal_force_of_a_synchronous_orbit() {
     // And the inertia term is not negligible in this test.
     assert!(m * omega * omega * e[0].hypot(e[1]) > 0.1 * w);
 }
+
+#[test]
+fn a_cycle_on_a_pool_gives_the_same_numbers_as_on_one_thread() {
+    // On a worker of a two-thread pool the film writes its position derivatives on the other
+    // core while it factors (film/solver.rs, `factorize_beside_derivatives`); each side
+    // computes exactly what it computes alone, so the cycle must be the same to the bit.
+    let prob = bearing(groove(), Roughness::composite(0.5e-6));
+    let diagram = LoadDiagram::from_csv(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("studies/load-diagrams/main-bearing-synthetic.csv"),
+    )
+    .unwrap();
+    let settings = CycleSettings {
+        step_deg: 8.0,
+        max_cycles: 1,
+        ..Default::default()
+    };
+    let run = || {
+        let mut s = FilmSolver::with_problem(prob.clone(), FilmSettings::default()).unwrap();
+        run_cycles(&mut s, &diagram, settings, |_| {}).unwrap()
+    };
+    let alone = run();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let pooled = pool.install(run);
+    // (Debug prints every float to its shortest round-trip form: equal text, equal bits.)
+    assert_eq!(format!("{:?}", alone.steps), format!("{:?}", pooled.steps));
+    assert_eq!(
+        format!("{:?}", alone.summary),
+        format!("{:?}", pooled.summary).replace(
+            &format!("wall_s: {:?}", pooled.summary.wall_s),
+            &format!("wall_s: {:?}", alone.summary.wall_s)
+        )
+    );
+}

@@ -699,10 +699,7 @@ impl Train<'_> {
                 supports
                     .par_iter_mut()
                     .zip(lins.par_iter_mut())
-                    .map(|(s, l)| {
-                        s.bordered_linearize(l, BORDERED_FILM_TOLERANCE)?;
-                        s.bordered_stiffness()
-                    })
+                    .map(|(s, l)| s.bordered_linearize_and_stiffness(l, BORDERED_FILM_TOLERANCE))
                     .collect()
             });
             let Ok(stiffness) = stiffness else {

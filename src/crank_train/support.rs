@@ -126,6 +126,17 @@ pub trait JournalSupport: Send {
         Err(no_bordered_steps())
     }
 
+    /// [`Self::bordered_linearize`] then [`Self::bordered_stiffness`], as one call so that a
+    /// support may overlap the two (the same numbers).
+    fn bordered_linearize_and_stiffness(
+        &mut self,
+        lin: &mut FilmLinearization,
+        tolerance: f64,
+    ) -> Result<[[f64; 4]; 4], FilmError> {
+        self.bordered_linearize(lin, tolerance)?;
+        self.bordered_stiffness()
+    }
+
     /// Moves the support's own unknowns by `lambda` of their update plus their response to
     /// the state change `ds` ([Δe_x, Δe_y, Δγ_x, Δγ_y]), to the journal state `state`.
     fn bordered_advance(
@@ -273,6 +284,14 @@ impl JournalSupport for FilmSolver {
 
     fn bordered_stiffness(&mut self) -> Result<[[f64; 4]; 4], FilmError> {
         self.coupled_step_responses()
+    }
+
+    fn bordered_linearize_and_stiffness(
+        &mut self,
+        lin: &mut FilmLinearization,
+        tolerance: f64,
+    ) -> Result<[[f64; 4]; 4], FilmError> {
+        self.coupled_step_linearize_and_respond(lin, tolerance)
     }
 
     fn bordered_advance(

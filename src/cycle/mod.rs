@@ -227,6 +227,12 @@ pub enum CycleError {
 
 /// Runs the bearing through cycles of the load diagram until periodic. `progress` is called
 /// with the fraction of `max_cycles` done (for progress bars).
+///
+/// Called on a worker of a rayon pool of two or more threads (`pool.install`, as `lubeopt
+/// transient` does), the film writes each step's position derivatives on another core while
+/// it factors its Jacobian: the same numbers, about an eighth less wall time at 1° on
+/// 24 × 240 (BENCHMARKS.md, session 27). Called from elsewhere it runs on the caller's thread
+/// alone.
 pub fn run_cycles(
     solver: &mut FilmSolver,
     diagram: &LoadDiagram,

@@ -1750,6 +1750,65 @@ impl FilmSolver {
             &mut self.mem,
             &mut self.lu_counts,
         )?;
+        self.factored();
+        Ok(())
+    }
+
+    /// Whether the next [`Self::linear_solve`] with [`SolveAccuracy::Relative`] factors the
+    /// Jacobian anew for certain (it neither reuses the factors as they are nor tries the stale
+    /// ones first), and a second core of the current rayon pool could work beside it.
+    fn factors_beside(&self) -> bool {
+        if rayon::current_thread_index().is_none() || rayon::current_num_threads() < 2 {
+            return false;
+        }
+        if self.lu_ready && self.values == self.lu_values {
+            return false;
+        }
+        !(self.lu_ready && self.stale_lu_may_pay(1))
+    }
+
+    /// Factors the Jacobian ([`Self::factorize`]) while the other core of the pool writes the
+    /// journal state derivatives of the residual into right-hand-side columns
+    /// `first..first + ncols` ([`Self::state_derivative_rhs`]): the two only read the film, and
+    /// each computes exactly what it computes alone. Only from a rayon worker thread (a join
+    /// from outside the pool would block on it): see [`Self::factors_beside`].
+    fn factorize_beside_derivatives(
+        &mut self,
+        first: usize,
+        ncols: usize,
+    ) -> Result<(), FilmError> {
+        let mut rhs = std::mem::take(&mut self.rhs);
+        let mut band = std::mem::take(&mut self.band);
+        let mut lu = std::mem::replace(&mut self.lu, NumericLu::new());
+        let mut mem = std::mem::replace(&mut self.mem, MemBuffer::new(StackReq::EMPTY));
+        let mut counts = self.lu_counts;
+        let this = &*self;
+        let (factored, ()) = rayon::join(
+            || {
+                let _t = Trace::new("factorize", this.u.len());
+                factor(
+                    this.settings.structured_lu,
+                    &this.pattern,
+                    &this.values,
+                    (&mut band, &mut lu),
+                    &mut mem,
+                    &mut counts,
+                )
+            },
+            || this.state_derivative_into(&mut rhs, first, ncols),
+        );
+        self.rhs = rhs;
+        self.band = band;
+        self.lu = lu;
+        self.mem = mem;
+        self.lu_counts = counts;
+        self.lu_is_band = factored?;
+        self.factored();
+        Ok(())
+    }
+
+    /// The bookkeeping of a fresh factorization of the current values.
+    fn factored(&mut self) {
         self.factorizations += 1;
         self.lu_ready = true;
         self.lu_values.copy_from_slice(&self.values);
@@ -1759,7 +1818,6 @@ impl FilmSolver {
         for (b, &u) in self.lu_branch.iter_mut().zip(&self.u) {
             *b = u >= 0.0;
         }
-        Ok(())
     }
 
     /// Solves J·x = rhs (first `ncols` columns of `self.rhs`, result in place) with the current
@@ -1773,24 +1831,9 @@ impl FilmSolver {
             self.lu_solve(ncols);
             return Ok(());
         }
-        // A stale LU only pays while few cells have changed branch since it was computed.
-        let flips = self
-            .lu_branch
-            .iter()
-            .zip(&self.u)
-            .filter(|(b, u)| **b != (**u >= 0.0))
-            .count()
-            * self.multiplicity();
-        // Bordered time steps (and, when set, every transient solve) keep the stale LU only
-        // while nothing flipped and for one iteration.
-        let step_like = self.in_step
-            || (self.transient.is_some() && self.settings.strict_lu_reuse_in_transients);
-        let flip_limit = if step_like {
-            STEP_MAX_FLIPS
-        } else {
-            self.flip_limit
-        };
-        let reusable = self.lu_ready && flips <= flip_limit;
+        let flips = self.flips_since_factored();
+        let step_like = self.step_like();
+        let reusable = self.lu_ready && flips <= self.flip_limit_now();
         let rel_tolerance = match how {
             SolveAccuracy::Stale if reusable => {
                 // One application of the stale inverse (chord step): enough for Newton
@@ -1801,17 +1844,8 @@ impl FilmSolver {
             SolveAccuracy::Stale => 1e-6,
             SolveAccuracy::Relative(t) => t,
         };
-        // Cost model, in triangular-solve units: BiCGSTAB costs two per iteration and column;
-        // a refactorization costs FACTOR_OVER_SOLVE plus one per column.
-        let expected_its = self.krylov_estimate.max(1.0);
-        let krylov_cost = 2.0 * expected_its * ncols as f64;
-        let factor_cost = if self.lu_is_band {
-            BAND_FACTOR_OVER_SOLVE
-        } else {
-            FACTOR_OVER_SOLVE
-        };
-        let refactor_cost = factor_cost + ncols as f64;
-        if reusable && krylov_cost < refactor_cost {
+        let refactor_cost = self.refactor_cost(ncols);
+        if reusable && self.krylov_cost(ncols) < refactor_cost {
             let a = SparseColMatRef::new(self.pattern.symbolic.as_ref(), &self.values);
             let b = faer::MatRef::from_column_major_slice(&self.rhs[..n * ncols], n, ncols);
             let x = MatMut::from_column_major_slice_mut(&mut self.x[..n * ncols], n, ncols);
@@ -1850,6 +1884,54 @@ impl FilmSolver {
         self.factorize()?;
         self.lu_solve(ncols);
         Ok(())
+    }
+
+    /// Cells whose branch differs from the one the factors were computed on (counted on the
+    /// full grid, so that the mirror half takes the same decisions). A stale LU only pays while
+    /// few have.
+    fn flips_since_factored(&self) -> usize {
+        self.lu_branch
+            .iter()
+            .zip(&self.u)
+            .filter(|(b, u)| **b != (**u >= 0.0))
+            .count()
+            * self.multiplicity()
+    }
+
+    /// Bordered time steps (and, when set, every transient solve) keep the stale LU only while
+    /// nothing flipped and for one iteration.
+    fn step_like(&self) -> bool {
+        self.in_step || (self.transient.is_some() && self.settings.strict_lu_reuse_in_transients)
+    }
+
+    fn flip_limit_now(&self) -> usize {
+        if self.step_like() {
+            STEP_MAX_FLIPS
+        } else {
+            self.flip_limit
+        }
+    }
+
+    /// Cost model, in triangular-solve units: BiCGSTAB costs two per iteration and column; a
+    /// refactorization costs FACTOR_OVER_SOLVE plus one per column.
+    fn krylov_cost(&self, ncols: usize) -> f64 {
+        2.0 * self.krylov_estimate.max(1.0) * ncols as f64
+    }
+
+    fn refactor_cost(&self, ncols: usize) -> f64 {
+        let factor_cost = if self.lu_is_band {
+            BAND_FACTOR_OVER_SOLVE
+        } else {
+            FACTOR_OVER_SOLVE
+        };
+        factor_cost + ncols as f64
+    }
+
+    /// Whether [`Self::linear_solve`] of `ncols` columns to a relative tolerance would try the
+    /// stale factors (BiCGSTAB) before any refactorization.
+    fn stale_lu_may_pay(&self, ncols: usize) -> bool {
+        self.flips_since_factored() <= self.flip_limit_now()
+            && self.krylov_cost(ncols) < self.refactor_cost(ncols)
     }
 
     /// Solves J x = b in place for `ncols` right-hand sides stored column-major in `self.rhs`.
@@ -2497,6 +2579,13 @@ impl FilmSolver {
     /// state components s = (ex, ey, γx, γy) into right-hand-side columns `first..first+ncols`.
     fn state_derivative_rhs(&mut self, first: usize, ncols: usize) {
         let mut rhs = std::mem::take(&mut self.rhs);
+        self.state_derivative_into(&mut rhs, first, ncols);
+        self.rhs = rhs;
+    }
+
+    /// [`Self::state_derivative_rhs`] into `rhs` (the workspace's layout), reading the film
+    /// only: it can run beside a factorization ([`Self::factorize_beside_derivatives`]).
+    fn state_derivative_into(&self, rhs: &mut [f64], first: usize, ncols: usize) {
         // dh/ds at a point (cos, sin, z) for s = ex, ey, γx, γy.
         let dh = |cs: f64, sn: f64, z: f64, s: usize| [-cs, -sn, -z * cs, -z * sn][s];
         let dh_th = |j: usize, k: usize, s: usize| dh(self.cos_f[j], self.sin_f[j], self.z_c[k], s);
@@ -2507,11 +2596,10 @@ impl FilmSolver {
         // The column count fixed where the steps use it (2 aligned, 4 tilted): the loop over
         // the columns unrolls and each closure computes only its own derivative.
         match ncols {
-            2 => self.derivative_rhs::<2>(&mut rhs, first, ncols, dh_th, dh_z, dh_cell),
-            4 => self.derivative_rhs::<4>(&mut rhs, first, ncols, dh_th, dh_z, dh_cell),
-            _ => self.derivative_rhs::<0>(&mut rhs, first, ncols, dh_th, dh_z, dh_cell),
+            2 => self.derivative_rhs::<2>(rhs, first, ncols, dh_th, dh_z, dh_cell),
+            4 => self.derivative_rhs::<4>(rhs, first, ncols, dh_th, dh_z, dh_cell),
+            _ => self.derivative_rhs::<0>(rhs, first, ncols, dh_th, dh_z, dh_cell),
         }
-        self.rhs = rhs;
     }
 
     /// Writes −(∂R/∂h)·g for `ncols` gap fields g (m per cell, column-major in `g`) into

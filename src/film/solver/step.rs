@@ -196,12 +196,21 @@ impl FilmSolver {
                 self.rhs[cell] = -self.res[cell];
             }
             let lin_tol = (0.1 * settings.film_tolerance / rel.max(1e-300)).clamp(1e-10, 1e-2);
-            self.linear_solve(1, SolveAccuracy::Relative(lin_tol))?;
-            du[..n].copy_from_slice(&self.rhs[..n]);
-            // B = −J⁻¹R_s from the current LU (exact if just factored, else a chord step).
-            self.state_derivative_rhs(0, 2);
-            self.linear_solve(2, SolveAccuracy::Stale)?;
-            du[n..].copy_from_slice(&self.rhs[..2 * n]);
+            if self.factors_beside() {
+                // A fresh factorization, with the position derivatives written beside it on
+                // the other core; then one pass over the factors for all three columns. The
+                // same numbers as the sequence below takes after a factorization.
+                self.factorize_beside_derivatives(1, 2)?;
+                self.lu_solve(3);
+                du.copy_from_slice(&self.rhs[..3 * n]);
+            } else {
+                self.linear_solve(1, SolveAccuracy::Relative(lin_tol))?;
+                du[..n].copy_from_slice(&self.rhs[..n]);
+                // B = −J⁻¹R_s from the current LU (exact if just factored, else a chord step).
+                self.state_derivative_rhs(0, 2);
+                self.linear_solve(2, SolveAccuracy::Stale)?;
+                du[n..].copy_from_slice(&self.rhs[..2 * n]);
+            }
             // Condensed force balance.
             let (f_a, k4) = self.load_linearization::<2>(&du);
             let k = [[k4[0][0], k4[0][1]], [k4[1][0], k4[1][1]]];
@@ -486,9 +495,18 @@ impl FilmSolver {
         if !self.coupled_evaluated {
             *lin = self.coupled_step_evaluate()?;
         }
+        self.fill_jacobian();
+        self.linearize_filled(lin, film_tolerance)
+    }
+
+    /// [`Self::coupled_step_linearize`] once the Jacobian is filled.
+    fn linearize_filled(
+        &mut self,
+        lin: &mut FilmLinearization,
+        film_tolerance: f64,
+    ) -> Result<(), FilmError> {
         let n = self.u.len();
         let rel = lin.film_residual;
-        self.fill_jacobian();
         for cell in 0..n {
             self.rhs[cell] = -self.res[cell];
         }
@@ -498,6 +516,38 @@ impl FilmSolver {
         let (load_change, _) = self.load_linearization::<0>(&self.coupled_du);
         lin.load_change = load_change;
         Ok(())
+    }
+
+    /// [`Self::coupled_step_linearize`] followed by [`Self::coupled_step_responses`], with the
+    /// same numbers; where the linearization factors the Jacobian anew, the responses' right-hand
+    /// sides are written beside the factorization on the other core of the pool, and all five
+    /// columns take one pass over the factors.
+    pub fn coupled_step_linearize_and_respond(
+        &mut self,
+        lin: &mut FilmLinearization,
+        film_tolerance: f64,
+    ) -> Result<[[f64; 4]; 4], FilmError> {
+        if !self.coupled_evaluated {
+            *lin = self.coupled_step_evaluate()?;
+        }
+        self.fill_jacobian();
+        if !self.factors_beside() {
+            self.linearize_filled(lin, film_tolerance)?;
+            return self.coupled_step_responses();
+        }
+        let n = self.u.len();
+        for cell in 0..n {
+            self.rhs[cell] = -self.res[cell];
+        }
+        self.factorize_beside_derivatives(1, 4)?;
+        self.lu_solve(5);
+        self.coupled_du[..5 * n].copy_from_slice(&self.rhs[..5 * n]);
+        let (load_change, _) = self.load_linearization::<0>(&self.coupled_du);
+        lin.load_change = load_change;
+        self.coupled_responses = true;
+        let (_, stiffness) = self.load_linearization::<4>(&self.coupled_du);
+        self.coupled_stiffness = Some(stiffness);
+        Ok(stiffness)
     }
 
     /// After [`Self::coupled_step_linearize`]: the film's responses B = −J⁻¹R_s to the journal
