@@ -642,7 +642,7 @@ impl Train<'_> {
                         .par_iter_mut()
                         .zip(states.par_iter())
                         .zip(lins.par_iter())
-                        .map(|((s, st), l)| s.bordered_finish(st, l, it))
+                        .map(|((s, st), l)| s.bordered_finish_bare(st, l, it))
                         .collect()
                 });
                 let Ok(sols) = sols else {
@@ -1229,8 +1229,10 @@ fn march<S: JournalSupport>(
                     }
                 }
             };
-            // The kept state's friction and flows (the trials' were left out), in a cycle
-            // that may be the one reported.
+            // The kept state's outputs, in a cycle that may be the one reported: a bordered
+            // step's solutions leave them all out (`bordered_finish_bare`), the fallbacks'
+            // their friction and flows. A cycle that cannot be the one reported keeps
+            // records without them (the next cycle's replace them).
             let reportable = cycle >= FIRST_JUDGED_CYCLE || cycle == settings.max_cycles;
             let done: Vec<Result<FilmSolution, FilmError>> = supports
                 .par_iter_mut()

@@ -158,6 +158,18 @@ pub trait JournalSupport: Send {
         Err(no_bordered_steps())
     }
 
+    /// [`Self::bordered_finish`], where the caller either passes the solution to
+    /// [`Self::complete`] or discards it: a support may leave out the outputs that `complete`
+    /// computes anew (by default the full solution).
+    fn bordered_finish_bare(
+        &mut self,
+        state: &JournalState,
+        lin: &FilmLinearization,
+        iterations: usize,
+    ) -> Result<FilmSolution, FilmError> {
+        self.bordered_finish(state, lin, iterations)
+    }
+
     /// Abandons the bordered iterations: back to the last accepted step.
     fn bordered_abandon(&mut self) {}
 }
@@ -310,6 +322,15 @@ impl JournalSupport for FilmSolver {
         iterations: usize,
     ) -> Result<FilmSolution, FilmError> {
         self.coupled_step_finish(state, lin, iterations)
+    }
+
+    fn bordered_finish_bare(
+        &mut self,
+        state: &JournalState,
+        lin: &FilmLinearization,
+        iterations: usize,
+    ) -> Result<FilmSolution, FilmError> {
+        self.coupled_step_finish_bare(state, lin, iterations)
     }
 
     fn bordered_abandon(&mut self) {

@@ -610,12 +610,43 @@ impl FilmSolver {
         lin: &FilmLinearization,
         iterations: usize,
     ) -> Result<FilmSolution, FilmError> {
+        self.coupled_step_end(state, lin, iterations, true)
+    }
+
+    /// [`Self::coupled_step_finish`] without the outputs: forces, h_min, p_max, contact and
+    /// friction stay at their defaults (the iterations, residual, stored oil and
+    /// sensitivities are there). For a caller that either completes the solution with
+    /// [`Self::complete_outputs`], which computes every output anew, or discards it.
+    pub fn coupled_step_finish_bare(
+        &mut self,
+        state: &JournalState,
+        lin: &FilmLinearization,
+        iterations: usize,
+    ) -> Result<FilmSolution, FilmError> {
+        self.coupled_step_end(state, lin, iterations, false)
+    }
+
+    fn coupled_step_end(
+        &mut self,
+        state: &JournalState,
+        lin: &FilmLinearization,
+        iterations: usize,
+        outputs: bool,
+    ) -> Result<FilmSolution, FilmError> {
         let n = self.u.len();
         self.in_step = false;
         self.coupled_evaluated = false;
         self.coupled_start = None;
         self.has_warm_start = true;
-        let mut solution = self.outputs(state, iterations, lin.film_residual)?;
+        let mut solution = if outputs {
+            self.outputs(state, iterations, lin.film_residual)?
+        } else {
+            FilmSolution {
+                iterations,
+                residual: lin.film_residual,
+                ..Default::default()
+            }
+        };
         self.record_mass(&mut solution, state);
         if self.coupled_responses {
             self.tangent[..4 * n].copy_from_slice(&self.coupled_du[n..5 * n]);
