@@ -316,6 +316,11 @@ impl FilmViscosity {
 
     /// The pressure factor η(p)/η(0) = exp(α·min(p, limit)).
     pub fn pressure_factor(&self, p_pa: f64) -> f64 {
+        if self.alpha_per_pa == 0.0 && (self.barus_limit_pa.is_finite() || p_pa.is_finite()) {
+            // exp(0·min(p, limit)) of a finite minimum: exactly 1, without the call (an
+            // isoviscous film's friction took one per cell and step).
+            return 1.0;
+        }
         (self.alpha_per_pa * p_pa.min(self.barus_limit_pa)).exp()
     }
 
