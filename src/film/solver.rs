@@ -2230,7 +2230,8 @@ impl FilmSolver {
         let _t = Trace::new("outputs", self.u.len());
         let prob = &self.problem;
         let g = prob.geometry;
-        let n = self.u.len();
+        let (nz, nc) = (self.nz, prob.grid.n_circ);
+        let n = nz * nc;
         let alpha = prob.viscosity.alpha_per_pa;
         let qmax = self.u.iter().cloned().fold(0.0f64, f64::max) * self.p_ref;
         // Only the pure Barus law (no limit) has a largest reduced pressure, 1/α.
@@ -2239,87 +2240,45 @@ impl FilmSolver {
                 alpha_q: alpha * qmax,
             });
         }
+        let da = self.cell_area_m2();
         let omega = prob.speed_rad_s;
+        let u_surf = omega * g.radius_m;
+        let sigma = self.surface.sigma_m();
         let mut p = vec![0.0; n];
         for (c, pc) in p.iter_mut().enumerate() {
             *pc = self.pressure_of(c);
         }
-        // Two passes over the cells with accumulators of their own, each in the cells' order:
-        // side by side on a pool of two or more threads, the same numbers either way.
-        let lean = || self.lean_outputs(st, &p, iterations, residual);
-        let friction = || full.then(|| self.friction_and_flows(&p));
-        let (mut sol, friction) = if full
-            && rayon::current_thread_index().is_some()
-            && rayon::current_num_threads() > 1
-        {
-            rayon::join(lean, friction)
-        } else {
-            (lean(), friction())
-        };
-        let Some(f) = friction else {
-            sol.hydraulic_torque_nm = 0.0;
-            sol.hydraulic_torque_full_film_nm = 0.0;
-            sol.asperity_torque_nm = 0.0;
-            sol.hydraulic_power_w = 0.0;
-            sol.asperity_power_w = 0.0;
-            return Ok(sol);
-        };
-        sol.hydraulic_torque_nm = f.film * g.radius_m;
-        sol.hydraulic_torque_full_film_nm = f.full_film * g.radius_m;
-        sol.asperity_torque_nm = f.asperity * g.radius_m;
-        sol.hydraulic_power_w = sol.hydraulic_torque_nm * omega;
-        sol.asperity_power_w = sol.asperity_torque_nm * omega;
-        // On the mirror half every flow has its mirror image (the closed mid-plane face
-        // carries none): count it twice.
-        let q_scale = self.q_ref * self.multiplicity() as f64;
-        sol.edge_flow_m3_s = f.edge * q_scale;
-        sol.supply_flow_m3_s = f.supply_net * q_scale;
-        sol.feed_inflow_m3_s = f.feed_in * q_scale;
-        if self.settings.keep_fields {
-            let fill: Vec<f64> = self
-                .u
-                .iter()
-                .map(|&u| if u < 0.0 { 1.0 + KAPPA * u } else { 1.0 })
-                .collect();
-            sol.pressure_pa = self.to_full_layout(&p);
-            sol.fill = self.to_full_layout(&fill);
-            sol.film_m = self.to_full_layout(&self.h_cell);
-        }
-        Ok(sol)
-    }
-
-    /// [`Self::outputs_to`]'s forces, moments, h_min (refined), p_max, contact and cavitated
-    /// fraction at pressures `p` (Pa per cell); torques, powers and flows left at zero.
-    fn lean_outputs(
-        &self,
-        st: &JournalState,
-        p: &[f64],
-        iterations: usize,
-        residual: f64,
-    ) -> FilmSolution {
-        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
-        let n = nz * nc;
-        let da = self.cell_area_m2();
-        let sigma = self.surface.sigma_m();
         let mut sol = FilmSolution {
             iterations,
             residual,
             h_min_m: f64::INFINITY,
             ..Default::default()
         };
+        let mut f_full = 0.0;
+        let mut f_film = 0.0;
+        let mut f_asp = 0.0;
         // Cells' worth of film area where asperities touch.
         let mut contact_area = 0.0;
         // Column, row and axial position of the thinnest film among the cell centres and the
         // edges.
         let mut thinnest = (0, 0, 0.0);
         let mut cav_cells = 0usize;
+        let mut fill = vec![1.0; n];
         for j in 0..nc {
             let (cc, sc) = (self.cos_c[j], self.sin_c[j]);
+            let jp = (j + 1) % nc;
+            let jm = (j + nc - 1) % nc;
             for k in 0..nz {
                 let c = j * nz + k;
                 let z = self.z_c[k];
                 let h = self.h_cell[c];
-                if self.u[c] < 0.0 && 1.0 + KAPPA * self.u[c] < 1.0 {
+                let theta = if self.u[c] < 0.0 {
+                    1.0 + KAPPA * self.u[c]
+                } else {
+                    1.0
+                };
+                fill[c] = theta;
+                if theta < 1.0 {
                     cav_cells += 1;
                 }
                 let pc = p[c];
@@ -2349,6 +2308,18 @@ impl FilmSolver {
                         thinnest = (j, k, ze);
                     }
                 }
+                if !full {
+                    continue;
+                }
+                // Shear stress on the journal (paper eq. 24).
+                let cf = self.coefficients.eval(h);
+                let eta_p = prob.viscosity.eta0_pas * prob.viscosity.pressure_factor(p[c]);
+                let tau_c = eta_p * u_surf * cf.shear;
+                let dpdx = (p[jp * nz + k] - p[jm * nz + k]) / (2.0 * g.radius_m * self.d_theta);
+                let tau_p = cf.phi_fp * 0.5 * h.max(0.0) * dpdx;
+                f_full += (tau_c + tau_p) * da;
+                f_film += (theta * tau_c + tau_p) * da;
+                f_asp += prob.contact.mu_boundary * pa * da;
             }
         }
         let thinnest = self.refine_minimum_in_z(st, thinnest);
@@ -2362,84 +2333,72 @@ impl FilmSolver {
             // z is odd and the pressures even about the mid-plane: the moments vanish.
             sol.moment_nm = [0.0, 0.0];
         }
+        sol.hydraulic_torque_nm = f_film * g.radius_m;
+        sol.hydraulic_torque_full_film_nm = f_full * g.radius_m;
+        sol.asperity_torque_nm = f_asp * g.radius_m;
+        sol.hydraulic_power_w = sol.hydraulic_torque_nm * omega;
+        sol.asperity_power_w = sol.asperity_torque_nm * omega;
         sol.contact_ratio = contact_area / n as f64;
         sol.cavitated_fraction = cav_cells as f64 / n as f64;
-        sol
-    }
-
-    /// [`Self::outputs_to`]'s friction forces (paper eq. 24) and flows (dimensionless fluxes)
-    /// at pressures `p`.
-    fn friction_and_flows(&self, p: &[f64]) -> FrictionAndFlows {
-        let prob = &self.problem;
-        let g = prob.geometry;
-        let (nz, nc) = (self.nz, prob.grid.n_circ);
-        let da = self.cell_area_m2();
-        let u_surf = prob.speed_rad_s * g.radius_m;
-        let mut out = FrictionAndFlows::default();
-        for j in 0..nc {
-            let jp = (j + 1) % nc;
-            let jm = (j + nc - 1) % nc;
-            for k in 0..nz {
-                let c = j * nz + k;
-                let h = self.h_cell[c];
-                let theta = if self.u[c] < 0.0 {
-                    1.0 + KAPPA * self.u[c]
-                } else {
-                    1.0
-                };
-                let pa = self.asperity[c].p0;
-                // Shear stress on the journal (paper eq. 24).
-                let cf = self.coefficients.eval(h);
-                let eta_p = prob.viscosity.eta0_pas * prob.viscosity.pressure_factor(p[c]);
-                let tau_c = eta_p * u_surf * cf.shear;
-                let dpdx = (p[jp * nz + k] - p[jm * nz + k]) / (2.0 * g.radius_m * self.d_theta);
-                let tau_p = cf.phi_fp * 0.5 * h.max(0.0) * dpdx;
-                out.full_film += (tau_c + tau_p) * da;
-                out.film += (theta * tau_c + tau_p) * da;
-                out.asperity += prob.contact.mu_boundary * pa * da;
-            }
+        if !full {
+            return Ok(sol);
         }
+        // Flows (dimensionless fluxes × q_ref).
         let pp = |x: f64| x.max(0.0);
         let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
         let u = &self.u;
+        let mut edge = 0.0;
+        let mut supply_net = 0.0;
+        let mut feed_in = 0.0;
         for j in 0..nc {
             let jp = (j + 1) % nc;
             let base = j * (nz + 1);
             let c0 = j * nz;
             let lo = self.t_z[base] * pp(u[c0]);
             let hi = self.t_z[base + nz] * pp(u[c0 + nz - 1]);
-            out.edge += lo + hi;
+            edge += lo + hi;
             if self.is_supply[c0] {
-                out.supply_net += lo;
+                supply_net += lo;
             }
             if self.is_supply[c0 + nz - 1] {
-                out.supply_net += hi;
+                supply_net += hi;
             }
             for k in 0..nz {
                 let c = j * nz + k;
                 let d = jp * nz + k;
                 let flux = self.t_th[c] * (pp(u[c]) - pp(u[d])) + self.a_th[c] * th(u[c]);
                 if self.is_supply[c] {
-                    out.supply_net += flux;
+                    supply_net += flux;
                     if !self.is_supply[d] {
-                        out.feed_in += flux;
+                        feed_in += flux;
                     }
                 }
                 if self.is_supply[d] {
-                    out.supply_net -= flux;
+                    supply_net -= flux;
                 }
                 if k + 1 < nz {
                     let fz = self.t_z[base + k + 1] * (pp(u[c]) - pp(u[c + 1]));
                     if self.is_supply[c] {
-                        out.supply_net += fz;
+                        supply_net += fz;
                     }
                     if self.is_supply[c + 1] {
-                        out.supply_net -= fz;
+                        supply_net -= fz;
                     }
                 }
             }
         }
-        out
+        // On the mirror half every flow has its mirror image (the closed mid-plane face
+        // carries none): count it twice.
+        let q_scale = self.q_ref * self.multiplicity() as f64;
+        sol.edge_flow_m3_s = edge * q_scale;
+        sol.supply_flow_m3_s = supply_net * q_scale;
+        sol.feed_inflow_m3_s = feed_in * q_scale;
+        if self.settings.keep_fields {
+            sol.pressure_pa = self.to_full_layout(&p);
+            sol.fill = self.to_full_layout(&fill);
+            sol.film_m = self.to_full_layout(&self.h_cell);
+        }
+        Ok(sol)
     }
 
     /// Force/moment sensitivities from the factorization at the converged cavitation set:
@@ -2754,19 +2713,6 @@ impl FilmSolver {
     pub fn reference_pressure_pa(&self) -> f64 {
         self.p_ref
     }
-}
-
-/// Sums of [`FilmSolver::friction_and_flows`]: friction forces on the journal, N (the film's,
-/// the same as a full film, the asperities'), and dimensionless fluxes (edge leakage, net
-/// supply, feed inflow).
-#[derive(Clone, Copy, Default)]
-struct FrictionAndFlows {
-    film: f64,
-    full_film: f64,
-    asperity: f64,
-    edge: f64,
-    supply_net: f64,
-    feed_in: f64,
 }
 
 /// The largest of a sequence of values as four interleaved running maxima (value i goes to
