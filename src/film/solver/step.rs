@@ -196,12 +196,7 @@ impl FilmSolver {
                 self.rhs[cell] = -self.res[cell];
             }
             let lin_tol = (0.1 * settings.film_tolerance / rel.max(1e-300)).clamp(1e-10, 1e-2);
-            if self.factors_beside() {
-                // A fresh factorization, with the position derivatives written beside it on
-                // the other core; then one pass over the factors for all three columns. The
-                // same numbers as the sequence below takes after a factorization.
-                self.factorize_beside_derivatives(1, 2)?;
-                self.lu_solve(3);
+            if self.solve_with_derivatives_beside(2)? {
                 du.copy_from_slice(&self.rhs[..3 * n]);
             } else {
                 self.linear_solve(1, SolveAccuracy::Relative(lin_tol))?;
@@ -496,10 +491,14 @@ impl FilmSolver {
             *lin = self.coupled_step_evaluate()?;
         }
         self.fill_jacobian();
+        for cell in 0..self.u.len() {
+            self.rhs[cell] = -self.res[cell];
+        }
         self.linearize_filled(lin, film_tolerance)
     }
 
-    /// [`Self::coupled_step_linearize`] once the Jacobian is filled.
+    /// [`Self::coupled_step_linearize`] once the Jacobian is filled and −R is in the first
+    /// right-hand side.
     fn linearize_filled(
         &mut self,
         lin: &mut FilmLinearization,
@@ -507,9 +506,6 @@ impl FilmSolver {
     ) -> Result<(), FilmError> {
         let n = self.u.len();
         let rel = lin.film_residual;
-        for cell in 0..n {
-            self.rhs[cell] = -self.res[cell];
-        }
         let lin_tol = (0.1 * film_tolerance / rel.max(1e-300)).clamp(1e-10, 1e-2);
         self.linear_solve(1, SolveAccuracy::Relative(lin_tol))?;
         self.coupled_du[..n].copy_from_slice(&self.rhs[..n]);
@@ -531,23 +527,43 @@ impl FilmSolver {
             *lin = self.coupled_step_evaluate()?;
         }
         self.fill_jacobian();
-        if !self.factors_beside() {
-            self.linearize_filled(lin, film_tolerance)?;
-            return self.coupled_step_responses();
-        }
         let n = self.u.len();
         for cell in 0..n {
             self.rhs[cell] = -self.res[cell];
         }
-        self.factorize_beside_derivatives(1, 4)?;
-        self.lu_solve(5);
-        self.coupled_du[..5 * n].copy_from_slice(&self.rhs[..5 * n]);
+        if !self.solve_with_derivatives_beside(4)? {
+            self.linearize_filled(lin, film_tolerance)?;
+            return self.coupled_step_responses();
+        }
+        self.coupled_du[..n].copy_from_slice(&self.rhs[..n]);
         let (load_change, _) = self.load_linearization::<0>(&self.coupled_du);
         lin.load_change = load_change;
+        Ok(self.keep_responses(n))
+    }
+
+    /// With the Jacobian filled and −R in the first right-hand-side column: where the solve
+    /// would factor anew and the pool has a second core ([`Self::factors_beside`]), factors
+    /// while the `ncols` position derivatives are written into the next columns, and solves
+    /// all of them in one pass over the factors; `false` (nothing done) otherwise. The same
+    /// numbers as the residual's solve, then the derivatives' on the fresh factors.
+    fn solve_with_derivatives_beside(&mut self, ncols: usize) -> Result<bool, FilmError> {
+        if !self.factors_beside() {
+            return Ok(false);
+        }
+        self.factorize_beside_derivatives(1, ncols)?;
+        self.lu_solve(1 + ncols);
+        Ok(true)
+    }
+
+    /// Keeps the four responses B solved into the right-hand sides from `offset` on, and the
+    /// condensed stiffness they give ([`Self::coupled_step_responses`]).
+    fn keep_responses(&mut self, offset: usize) -> [[f64; 4]; 4] {
+        let n = self.u.len();
+        self.coupled_du[n..].copy_from_slice(&self.rhs[offset..offset + 4 * n]);
         self.coupled_responses = true;
         let (_, stiffness) = self.load_linearization::<4>(&self.coupled_du);
         self.coupled_stiffness = Some(stiffness);
-        Ok(stiffness)
+        stiffness
     }
 
     /// After [`Self::coupled_step_linearize`]: the film's responses B = −J⁻¹R_s to the journal
@@ -556,14 +572,9 @@ impl FilmSolver {
     /// K_s + F_u·B of the film held on its linearized residual, rows as
     /// [`FilmLinearization::load`]. Only needed where the journal is to move.
     pub fn coupled_step_responses(&mut self) -> Result<[[f64; 4]; 4], FilmError> {
-        let n = self.u.len();
         self.state_derivative_rhs(0, 4);
         self.linear_solve(4, SolveAccuracy::Stale)?;
-        self.coupled_du[n..].copy_from_slice(&self.rhs[..4 * n]);
-        self.coupled_responses = true;
-        let (_, stiffness) = self.load_linearization::<4>(&self.coupled_du);
-        self.coupled_stiffness = Some(stiffness);
-        Ok(stiffness)
+        Ok(self.keep_responses(0))
     }
 
     /// Moves the film by λ·a + B·`ds` (the last linearization's; `ds` = [Δe_x, Δe_y, Δγ_x,
