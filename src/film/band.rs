@@ -78,6 +78,10 @@ pub struct BandLu {
     /// (`right_window` layout), placed once per factorization and loaded from here.
     edge_band: Vec<f64>,
     edge_right: Vec<f64>,
+    /// Tests: eliminate with the general kernel (sizes unknown at compile time, one pivot at
+    /// a time) instead of the sized ones.
+    #[cfg(test)]
+    general_kernel: bool,
     /// Border rows × band columns (nz × m, row-major): the lower factor's border.
     bottom: Vec<f64>,
     /// Reciprocal pivots of the band part.
@@ -206,6 +210,11 @@ impl BandLu {
         }
         self.bottom_first = bottom_first;
         self.right_first = right_first;
+        // (Tests compare the sized kernels with the general one.)
+        #[cfg(test)]
+        let general = self.general_kernel;
+        #[cfg(not(test))]
+        let general = false;
         let parts = Parts {
             nz,
             m,
@@ -229,14 +238,20 @@ impl BandLu {
             corner: &mut self.corner,
         };
         #[cfg(target_arch = "x86_64")]
-        let eliminated = if std::is_x86_feature_detected!("avx2") {
+        let eliminated = if general {
+            eliminate::<0>(parts)
+        } else if std::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2 (checked just above).
             unsafe { eliminate_avx2(parts) }
         } else {
             eliminate_sized(parts)
         };
         #[cfg(not(target_arch = "x86_64"))]
-        let eliminated = eliminate_sized(parts);
+        let eliminated = if general {
+            eliminate::<0>(parts)
+        } else {
+            eliminate_sized(parts)
+        };
         // Name the cell in the caller's numbering.
         eliminated.map_err(|e| match e {
             BandRefusal::SmallPivot(i) => BandRefusal::SmallPivot((i + shift) % n),
@@ -597,19 +612,25 @@ fn eliminate<const N: usize>(p: Parts<'_>) -> Result<(), BandRefusal> {
     for c in 0..(nz + 1).min(m) {
         load_column::<N>(c, c, (nz, m), &source, window, right_window, col_max);
     }
-    // Row i of U (right of the diagonal) and column i of L (below it), contiguous.
-    let (mut urow, mut lcol) = (vec![0.0; nz], vec![0.0; nz]);
-    for i in 0..m {
-        // Column i + nz is first touched by this pivot.
-        let c = i + nz;
-        if i > 0 && c < m {
-            if c - base >= capacity {
-                // Full: the live columns i..c move to the front.
-                window.copy_within((i - base) * w..(c - base) * w, 0);
-                right_window.copy_within((i - base) * nz..(c - base) * nz, 0);
-                base = i;
+    // Row i of U (right of the diagonal) and column i of L (below it), contiguous; the next
+    // pivot's row of U when two go together.
+    let (mut urow, mut lcol, mut urow2) = (vec![0.0; nz], vec![0.0; nz], vec![0.0; nz]);
+    let mut i = 0;
+    while i < m {
+        // Two interior pivots without border rows go in one pass over their columns
+        // ([`interior_pair`]).
+        let pair = N != 0 && i + 2 + nz <= m && i + 1 < right_first;
+        // Column i + nz is first touched by this pivot (and i + 1 + nz by the next).
+        for c in (i + nz..).take(if pair { 2 } else { 1 }) {
+            if c > nz && c < m {
+                if c - base >= capacity {
+                    // Full: the live columns i..c move to the front.
+                    window.copy_within((i - base) * w..(c - base) * w, 0);
+                    right_window.copy_within((i - base) * nz..(c - base) * nz, 0);
+                    base = i;
+                }
+                load_column::<N>(c, c - base, (nz, m), &source, window, right_window, col_max);
             }
-            load_column::<N>(c, c - base, (nz, m), &source, window, right_window, col_max);
         }
         let band = &mut *window;
         let right = &mut *right_window;
@@ -623,6 +644,32 @@ fn eliminate<const N: usize>(p: Parts<'_>) -> Result<(), BandRefusal> {
         inv_pivot[i] = inv;
         let last = (i + nz).min(m - 1);
         let len = last - i;
+        if pair {
+            inv_pivot[i + 1] = interior_pair::<N>(
+                band,
+                (iw, i),
+                (inv, col_max[i + 1]),
+                (lower_t, upper_t),
+                (&mut urow, &mut urow2),
+            )?;
+            // The border rows, pivot by pivot as in the one-pivot path (they are apart from
+            // the band).
+            for (k, ur) in [(i, &urow), (i + 1, &urow2)] {
+                if k >= bottom_first {
+                    let kw = k - base;
+                    let upper_right = &right[kw * nz..(kw + 1) * nz];
+                    border_rows::<N>(
+                        (bottom, corner),
+                        (k, m),
+                        inv_pivot[k],
+                        &ur[..N],
+                        upper_right,
+                    );
+                }
+            }
+            i += 2;
+            continue;
+        }
         if N != 0 && len == N {
             // Every pivot but the last nz: the same arithmetic with the sizes fixed.
             interior_pivot::<N>(
@@ -675,18 +722,122 @@ fn eliminate<const N: usize>(p: Parts<'_>) -> Result<(), BandRefusal> {
         }
         if i >= bottom_first {
             let upper_right = &right[iw * nz..(iw + 1) * nz];
-            for a in 0..nz {
-                let row = &mut bottom[a * m..(a + 1) * m];
-                let l = row[i] * inv;
-                row[i] = l;
-                if l != 0.0 {
-                    axpy_n::<N>(&mut row[i + 1..i + 1 + len], -l, &urow[..len]);
-                    axpy_n::<N>(&mut corner[a * nz..(a + 1) * nz], -l, upper_right);
-                }
-            }
+            border_rows::<N>((bottom, corner), (i, m), inv, &urow[..len], upper_right);
         }
+        i += 1;
     }
     Ok(())
+}
+
+/// Pivot i's part in the border rows (`bottom`, n_axial rows of length m) and the border
+/// block (`corner`): each row's multiplier (entry i times `inv`, the pivot's inverse), then
+/// the row loses it times U's row i (`urow`, right of the diagonal) and the block row times
+/// `upper_right` (U's row i in the border columns).
+#[inline(always)]
+fn border_rows<const N: usize>(
+    (bottom, corner): (&mut [f64], &mut [f64]),
+    (i, m): (usize, usize),
+    inv: f64,
+    urow: &[f64],
+    upper_right: &[f64],
+) {
+    let nz = upper_right.len();
+    for a in 0..nz {
+        let row = &mut bottom[a * m..(a + 1) * m];
+        let l = row[i] * inv;
+        row[i] = l;
+        if l != 0.0 {
+            axpy_n::<N>(&mut row[i + 1..i + 1 + urow.len()], -l, urow);
+            axpy_n::<N>(&mut corner[a * nz..(a + 1) * nz], -l, upper_right);
+        }
+    }
+}
+
+/// Pivots i and i + 1 of [`eliminate`], both with full columns of `N` multipliers and no
+/// border entries, in one pass over the columns they update: each column's entries are loaded
+/// once, lose pivot i's product, give up U(i + 1, j), lose pivot i + 1's product and are
+/// stored once. Entry by entry the same products and sums in the same order as two passes
+/// of the one-pivot path (bit-identical factors), without the reload of every column by the
+/// second pivot, one row lower than the first stored it (measured, `examples/band_lu_probe.rs`:
+/// −9 % on 24 × 240, −17 % on its 12 × 240 mirror half). `inv` is pivot i's inverse and
+/// `col_max_next` the largest entry of column i + 1; returns the inverse of pivot i + 1 or
+/// refuses it, as [`eliminate`] does. `urow`/`urow2` get rows i and i + 1 of U.
+#[inline(always)]
+fn interior_pair<const N: usize>(
+    band: &mut [f64],
+    (iw, i): (usize, usize),
+    (inv, col_max_next): (f64, f64),
+    (lower_t, upper_t): (&mut [f64], &mut [f64]),
+    (urow, urow2): (&mut [f64], &mut [f64]),
+) -> Result<f64, BandRefusal> {
+    let w = 2 * N + 1;
+    // Pivot i's multipliers.
+    let a0 = iw * w + N + 1;
+    let mut la = [0.0; N];
+    for (l, x) in la.iter_mut().zip(&band[a0..a0 + N]) {
+        *l = x * inv;
+    }
+    band[a0..a0 + N].copy_from_slice(&la);
+    lower_t[i * N..(i + 1) * N].copy_from_slice(&la);
+    // Column i + 1: U(i, i + 1), then pivot i + 1 and its multipliers.
+    let o1 = (iw + 1) * w + N - 1;
+    let u0 = band[o1];
+    urow[0] = u0;
+    upper_t[(i + 1) * N + N - 1] = u0;
+    if u0 != 0.0 {
+        axpy_fixed::<N>(&mut band[o1 + 1..o1 + 1 + N], -u0, &la);
+    }
+    let piv = band[o1 + 1];
+    if piv.abs().partial_cmp(&(PIVOT_FLOOR * col_max_next)) != Some(std::cmp::Ordering::Greater) {
+        return Err(BandRefusal::SmallPivot(i + 1));
+    }
+    let inv2 = 1.0 / piv;
+    let b0 = o1 + 2;
+    let mut lb = [0.0; N];
+    for (l, x) in lb.iter_mut().zip(&band[b0..b0 + N]) {
+        *l = x * inv2;
+    }
+    band[b0..b0 + N].copy_from_slice(&lb);
+    lower_t[(i + 1) * N..(i + 2) * N].copy_from_slice(&lb);
+    // Pivot i's multipliers of rows i + 2..i + N (it does not reach row i + N + 1).
+    let mut la_next = [0.0; N];
+    la_next[..N - 1].copy_from_slice(&la[1..]);
+    // Columns j = i + 1 + d, d = 1..N: U(i, j) at o, rows i + 1..=i + N + 1 from o + 1.
+    for d in 1..N {
+        let o = (iw + 1 + d) * w + N - 1 - d;
+        let ua = band[o];
+        urow[d] = ua;
+        upper_t[(i + 1 + d) * N + N - 1 - d] = ua;
+        let mut x0 = band[o + 1];
+        let rest: &mut [f64; N] = (&mut band[o + 2..o + 2 + N]).try_into().unwrap();
+        let mut r = *rest;
+        if ua != 0.0 {
+            x0 += -ua * la[0];
+            for k in 0..N - 1 {
+                r[k] += -ua * la_next[k];
+            }
+        }
+        // U(i + 1, j), final now.
+        let ub = x0;
+        urow2[d - 1] = ub;
+        upper_t[(i + 1 + d) * N + N - d] = ub;
+        if ub != 0.0 {
+            for k in 0..N {
+                r[k] += -ub * lb[k];
+            }
+        }
+        *rest = r;
+        band[o + 1] = x0;
+    }
+    // Column i + 1 + N, first reached by pivot i + 1: U(i + 1, i + 1 + N) at its top.
+    let o = (iw + 1 + N) * w;
+    let ub = band[o];
+    urow2[N - 1] = ub;
+    upper_t[(i + 1 + N) * N] = ub;
+    if ub != 0.0 {
+        axpy_fixed::<N>(&mut band[o + 1..o + 1 + N], -ub, &lb);
+    }
+    Ok(inv2)
 }
 
 /// One pivot of [`eliminate`] with a full column of `N` multipliers below it (all but the
@@ -978,6 +1129,53 @@ mod tests {
                     lu.solve_in_place(col);
                 }
                 assert_eq!(many, alone);
+            }
+        }
+    }
+
+    #[test]
+    fn sized_kernels_give_the_general_kernels_factors_to_the_bit() {
+        // The unrolled kernels, with their pairs of pivots, claim the general path's products
+        // and sums in its order. Odd and even numbers of band pivots, with and without a
+        // groove (a pure band, where the pairs run) and cavitated sectors (zero rows of U).
+        for (nz, nc) in [(12, 240), (24, 60), (8, 64), (4, 31), (6, 120), (16, 9)] {
+            let pattern = FilmPattern::new(Grid {
+                n_axial: nz,
+                n_circ: nc,
+            })
+            .unwrap();
+            for (cavitated, groove) in [
+                (0..0, Some(nc / 3)),
+                (nc / 2..nc - 1, Some(nc / 4)),
+                (1..3, Some(nc - 1)),
+                (0..0, None),
+                (nc / 2..nc / 2 + 2, None),
+            ] {
+                let v = film_like(&pattern, (nz * 77 + nc) as u64, cavitated.clone(), groove);
+                let mut sized = BandLu::default();
+                sized.factorize(&pattern, &v).unwrap();
+                let mut general = BandLu {
+                    general_kernel: true,
+                    ..BandLu::default()
+                };
+                general.factorize(&pattern, &v).unwrap();
+                let bits = |lu: &BandLu| -> Vec<Vec<u64>> {
+                    [
+                        &lu.lower_t,
+                        &lu.upper_t,
+                        &lu.right_t,
+                        &lu.inv_pivot,
+                        &lu.bottom,
+                        &lu.corner,
+                    ]
+                    .iter()
+                    .map(|v| v.iter().map(|x| x.to_bits()).collect())
+                    .collect()
+                };
+                assert!(
+                    bits(&sized) == bits(&general),
+                    "{nz}x{nc}, {cavitated:?}, groove {groove:?}: the factors differ"
+                );
             }
         }
     }
