@@ -3,7 +3,9 @@
 //! feed groove across the width at a quarter of the ring (the pure-band case of every transient
 //! and engine run). BENCHMARKS.md quotes its instruction counts.
 //!
-//! `cargo run --release --example band_lu_probe -- NZ NC REPS [GROOVE]`, e.g. `12 240 300 1`;
+//! `cargo run --release --example band_lu_probe -- NZ NC REPS [GROOVE [CAVITATED]]`, e.g.
+//! `12 240 300 1`; CAVITATED is the cavitated share of the ring: 0 none, 1 half (the default),
+//! 2 all (the elimination's cost without its arithmetic);
 //! instructions per factorization and solve: run it under
 //! `valgrind --tool=callgrind` with REPS 1 and 6 and take a fifth of the difference.
 use std::time::Instant;
@@ -23,7 +25,11 @@ fn main() {
     let sym = pattern.symbolic();
     for c in 0..n {
         let j = c / nz;
-        let cav = j >= nc / 2;
+        let cav = match args.get(4) {
+            Some(0) => false,
+            Some(2) => true,
+            _ => j >= nc / 2,
+        };
         for (slot, &r) in sym.col_range(c).zip(sym.row_idx_of_col_raw(c)) {
             values[slot] = if cav {
                 if r == c {

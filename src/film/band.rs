@@ -808,26 +808,33 @@ fn interior_pair<const N: usize>(
         let ua = band[o];
         urow[d] = ua;
         upper_t[(i + 1 + d) * N + N - 1 - d] = ua;
-        let mut x0 = band[o + 1];
-        let rest: &mut [f64; N] = (&mut band[o + 2..o + 2 + N]).try_into().unwrap();
-        let mut r = *rest;
+        let x0 = band[o + 1];
+        let ub_at = (i + 1 + d) * N + N - d;
         if ua != 0.0 {
-            x0 += -ua * la[0];
+            let x0 = x0 + -ua * la[0];
+            // U(i + 1, j), final now.
+            urow2[d - 1] = x0;
+            upper_t[ub_at] = x0;
+            band[o + 1] = x0;
+            let rest: &mut [f64; N] = (&mut band[o + 2..o + 2 + N]).try_into().unwrap();
+            let mut r = *rest;
             for k in 0..N - 1 {
                 r[k] += -ua * la_next[k];
             }
-        }
-        // U(i + 1, j), final now.
-        let ub = x0;
-        urow2[d - 1] = ub;
-        upper_t[(i + 1 + d) * N + N - d] = ub;
-        if ub != 0.0 {
-            for k in 0..N {
-                r[k] += -ub * lb[k];
+            if x0 != 0.0 {
+                for k in 0..N {
+                    r[k] += -x0 * lb[k];
+                }
+            }
+            *rest = r;
+        } else {
+            // Pivot i leaves the column as it is (whole cavitated regions).
+            urow2[d - 1] = x0;
+            upper_t[ub_at] = x0;
+            if x0 != 0.0 {
+                axpy_fixed::<N>(&mut band[o + 2..o + 2 + N], -x0, &lb);
             }
         }
-        *rest = r;
-        band[o + 1] = x0;
     }
     // Column i + 1 + N, first reached by pivot i + 1: U(i + 1, i + 1 + N) at its top.
     let o = (iw + 1 + N) * w;
