@@ -771,52 +771,52 @@ fn interior_pair<const N: usize>(
     (urow, urow2): (&mut [f64], &mut [f64]),
 ) -> Result<f64, BandRefusal> {
     let w = 2 * N + 1;
+    // Every array the pair touches, sliced once to lengths fixed by N (so that no index
+    // below needs a bounds check): columns i..=i + 1 + N of the window (column i + d at
+    // d·w), U's columns i + 1..=i + 1 + N in the substitution's layout (column i + 1 + d at
+    // d·N), and L's columns i and i + 1.
+    let cols = &mut band[iw * w..(iw + 2 + N) * w];
+    let ut = &mut upper_t[(i + 1) * N..(i + 2 + N) * N];
+    let lt = &mut lower_t[i * N..(i + 2) * N];
+    let (urow, urow2) = (&mut urow[..N], &mut urow2[..N]);
     // Pivot i's multipliers.
-    let a0 = iw * w + N + 1;
-    let mut la = [0.0; N];
-    for (l, x) in la.iter_mut().zip(&band[a0..a0 + N]) {
-        *l = x * inv;
-    }
-    band[a0..a0 + N].copy_from_slice(&la);
-    lower_t[i * N..(i + 1) * N].copy_from_slice(&la);
+    let la: [f64; N] = std::array::from_fn(|k| cols[N + 1 + k] * inv);
+    cols[N + 1..2 * N + 1].copy_from_slice(&la);
+    lt[..N].copy_from_slice(&la);
     // Column i + 1: U(i, i + 1), then pivot i + 1 and its multipliers.
-    let o1 = (iw + 1) * w + N - 1;
-    let u0 = band[o1];
+    let o1 = w + N - 1;
+    let u0 = cols[o1];
     urow[0] = u0;
-    upper_t[(i + 1) * N + N - 1] = u0;
+    ut[N - 1] = u0;
     if u0 != 0.0 {
-        axpy_fixed::<N>(&mut band[o1 + 1..o1 + 1 + N], -u0, &la);
+        axpy_fixed::<N>(&mut cols[o1 + 1..o1 + 1 + N], -u0, &la);
     }
-    let piv = band[o1 + 1];
+    let piv = cols[o1 + 1];
     if piv.abs().partial_cmp(&(PIVOT_FLOOR * col_max_next)) != Some(std::cmp::Ordering::Greater) {
         return Err(BandRefusal::SmallPivot(i + 1));
     }
     let inv2 = 1.0 / piv;
     let b0 = o1 + 2;
-    let mut lb = [0.0; N];
-    for (l, x) in lb.iter_mut().zip(&band[b0..b0 + N]) {
-        *l = x * inv2;
-    }
-    band[b0..b0 + N].copy_from_slice(&lb);
-    lower_t[(i + 1) * N..(i + 2) * N].copy_from_slice(&lb);
+    let lb: [f64; N] = std::array::from_fn(|k| cols[b0 + k] * inv2);
+    cols[b0..b0 + N].copy_from_slice(&lb);
+    lt[N..].copy_from_slice(&lb);
     // Pivot i's multipliers of rows i + 2..i + N (it does not reach row i + N + 1).
     let mut la_next = [0.0; N];
     la_next[..N - 1].copy_from_slice(&la[1..]);
     // Columns j = i + 1 + d, d = 1..N: U(i, j) at o, rows i + 1..=i + N + 1 from o + 1.
     for d in 1..N {
-        let o = (iw + 1 + d) * w + N - 1 - d;
-        let ua = band[o];
+        let o = (1 + d) * w + N - 1 - d;
+        let ua = cols[o];
         urow[d] = ua;
-        upper_t[(i + 1 + d) * N + N - 1 - d] = ua;
-        let x0 = band[o + 1];
-        let ub_at = (i + 1 + d) * N + N - d;
+        ut[d * N + N - 1 - d] = ua;
+        let x0 = cols[o + 1];
         if ua != 0.0 {
             let x0 = x0 + -ua * la[0];
             // U(i + 1, j), final now.
             urow2[d - 1] = x0;
-            upper_t[ub_at] = x0;
-            band[o + 1] = x0;
-            let rest: &mut [f64; N] = (&mut band[o + 2..o + 2 + N]).try_into().unwrap();
+            ut[d * N + N - d] = x0;
+            cols[o + 1] = x0;
+            let rest: &mut [f64; N] = (&mut cols[o + 2..o + 2 + N]).try_into().unwrap();
             let mut r = *rest;
             for k in 0..N - 1 {
                 r[k] += -ua * la_next[k];
@@ -830,19 +830,19 @@ fn interior_pair<const N: usize>(
         } else {
             // Pivot i leaves the column as it is (whole cavitated regions).
             urow2[d - 1] = x0;
-            upper_t[ub_at] = x0;
+            ut[d * N + N - d] = x0;
             if x0 != 0.0 {
-                axpy_fixed::<N>(&mut band[o + 2..o + 2 + N], -x0, &lb);
+                axpy_fixed::<N>(&mut cols[o + 2..o + 2 + N], -x0, &lb);
             }
         }
     }
     // Column i + 1 + N, first reached by pivot i + 1: U(i + 1, i + 1 + N) at its top.
-    let o = (iw + 1 + N) * w;
-    let ub = band[o];
+    let o = (1 + N) * w;
+    let ub = cols[o];
     urow2[N - 1] = ub;
-    upper_t[(i + 1 + N) * N] = ub;
+    ut[N * N] = ub;
     if ub != 0.0 {
-        axpy_fixed::<N>(&mut band[o + 1..o + 1 + N], -ub, &lb);
+        axpy_fixed::<N>(&mut cols[o + 1..o + 1 + N], -ub, &lb);
     }
     Ok(inv2)
 }
