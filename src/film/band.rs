@@ -280,8 +280,15 @@ impl BandLu {
         for col in b.chunks_exact_mut(n) {
             col.rotate_left(self.shift);
         }
+        #[cfg(test)]
+        let general = self.general_kernel;
+        #[cfg(not(test))]
+        let general = false;
         #[cfg(target_arch = "x86_64")]
-        let done = if std::is_x86_feature_detected!("avx2") {
+        let done = if general {
+            self.substitute::<0>(b, k);
+            true
+        } else if std::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2 (checked just above).
             unsafe { self.substitute_avx2(b, k) };
             true
@@ -289,7 +296,12 @@ impl BandLu {
             false
         };
         #[cfg(not(target_arch = "x86_64"))]
-        let done = false;
+        let done = if general {
+            self.substitute::<0>(b, k);
+            true
+        } else {
+            false
+        };
         if !done {
             self.substitute_sized(b, k);
         }
@@ -334,7 +346,22 @@ impl BandLu {
         let full = if N != 0 { m.saturating_sub(N) } else { 0 };
         if k == 1 {
             let x = &mut b[..n];
-            for (i, l) in self.lower_t[..full * N].chunks_exact(N.max(1)).enumerate() {
+            // Two pivots at a time: x[i + 1..=i + 1 + N] loaded once, pivot i's product
+            // subtracted, then pivot i + 1's (each entry's products and sums in the order of
+            // one pivot at a time), stored once.
+            let pairs = if N != 0 { full / 2 } else { 0 };
+            for (p, l) in self.lower_t[..pairs * 2 * N]
+                .chunks_exact(2 * N.max(1))
+                .enumerate()
+            {
+                let (la, lb) = l.split_at(N);
+                forward_pair::<N>(x, 2 * p, la, lb);
+            }
+            for (i, l) in self.lower_t[..full * N]
+                .chunks_exact(N.max(1))
+                .enumerate()
+                .skip(2 * pairs)
+            {
                 let xi = x[i];
                 if xi != 0.0 {
                     axpy_fixed::<N>(&mut x[i + 1..i + 1 + N], -xi, l);
@@ -352,7 +379,21 @@ impl BandLu {
                 }
             }
         } else {
-            for (i, l) in self.lower_t[..full * N].chunks_exact(N.max(1)).enumerate() {
+            let pairs = if N != 0 { full / 2 } else { 0 };
+            for (p, l) in self.lower_t[..pairs * 2 * N]
+                .chunks_exact(2 * N.max(1))
+                .enumerate()
+            {
+                let (la, lb) = l.split_at(N);
+                for x in b.chunks_exact_mut(n).take(k) {
+                    forward_pair::<N>(x, 2 * p, la, lb);
+                }
+            }
+            for (i, l) in self.lower_t[..full * N]
+                .chunks_exact(N.max(1))
+                .enumerate()
+                .skip(2 * pairs)
+            {
                 for x in b.chunks_exact_mut(n).take(k) {
                     let xi = x[i];
                     if xi != 0.0 {
@@ -396,7 +437,17 @@ impl BandLu {
         let lowest = if N != 0 { N.min(m) } else { m };
         if k == 1 {
             let x = &mut b[..n];
-            for i in (lowest..m).rev() {
+            // Two pivots at a time, as in the forward pass: x[i − 1 − N..=i] loaded once,
+            // pivot i's product subtracted, x[i − 1] scaled, pivot i − 1's product
+            // subtracted, stored once.
+            let mut i = m;
+            while N != 0 && i >= lowest + 2 {
+                i -= 2;
+                let u = &self.upper_t[i * N..(i + 2) * N];
+                let inv = (self.inv_pivot[i + 1], self.inv_pivot[i]);
+                backward_pair::<N>(x, i + 1, u, inv);
+            }
+            for i in (lowest..i).rev() {
                 let xi = x[i] * self.inv_pivot[i];
                 x[i] = xi;
                 if xi != 0.0 {
@@ -417,7 +468,16 @@ impl BandLu {
             }
             return;
         }
-        for i in (lowest..m).rev() {
+        let mut i = m;
+        while N != 0 && i >= lowest + 2 {
+            i -= 2;
+            let u = &self.upper_t[i * N..(i + 2) * N];
+            let inv = (self.inv_pivot[i + 1], self.inv_pivot[i]);
+            for x in b.chunks_exact_mut(n).take(k) {
+                backward_pair::<N>(x, i + 1, u, inv);
+            }
+        }
+        for i in (lowest..i).rev() {
             let u = &self.upper_t[i * N..(i + 1) * N];
             let inv = self.inv_pivot[i];
             for x in b.chunks_exact_mut(n).take(k) {
@@ -922,6 +982,65 @@ fn axpy_fixed<const N: usize>(y: &mut [f64], a: f64, x: &[f64]) {
     }
 }
 
+/// The forward substitution's pivots i and i + 1 (multipliers `la`, `lb`, N each) on one
+/// right-hand side: x[i + 1..=i + 1 + N] loaded once, pivot i's product subtracted, then
+/// pivot i + 1's, stored once. Entry by entry the products and sums of two one-pivot passes
+/// in their order (bit-identical), without the second pass reloading, one entry further on,
+/// what the first just stored.
+#[inline(always)]
+fn forward_pair<const N: usize>(x: &mut [f64], i: usize, la: &[f64], lb: &[f64]) {
+    let (la, lb): (&[f64; N], &[f64; N]) = (la.try_into().unwrap(), lb.try_into().unwrap());
+    let xi = x[i];
+    let (head, rest) = x[i + 1..i + 2 + N].split_at_mut(1);
+    let rest: &mut [f64; N] = rest.try_into().unwrap();
+    let mut x0 = head[0];
+    let mut r = *rest;
+    if xi != 0.0 {
+        x0 += -xi * la[0];
+        for k in 0..N - 1 {
+            r[k] += -xi * la[k + 1];
+        }
+    }
+    if x0 != 0.0 {
+        for k in 0..N {
+            r[k] += -x0 * lb[k];
+        }
+    }
+    head[0] = x0;
+    *rest = r;
+}
+
+/// The back substitution's pivots i and i − 1 on one right-hand side (`u`: U's columns i − 1
+/// and i above their diagonals, N entries each; `inv`: the inverses of pivots i and i − 1):
+/// x[i − 1 − N..=i] loaded once, x[i] scaled and its product subtracted, x[i − 1] scaled and
+/// its product subtracted, stored once; bit-identical to two one-pivot passes, as
+/// [`forward_pair`].
+#[inline(always)]
+fn backward_pair<const N: usize>(x: &mut [f64], i: usize, u: &[f64], (inv_i, inv_j): (f64, f64)) {
+    let (uj, ui) = u.split_at(N);
+    let (ui, uj): (&[f64; N], &[f64; N]) = (ui.try_into().unwrap(), uj.try_into().unwrap());
+    let (t, rest) = x[i - 1 - N..=i].split_at_mut(1);
+    let (rest, last) = rest.split_at_mut(N);
+    let rest: &mut [f64; N] = rest.try_into().unwrap();
+    let mut r = *rest;
+    let xi = last[0] * inv_i;
+    last[0] = xi;
+    if xi != 0.0 {
+        for k in 0..N {
+            r[k] += -xi * ui[k];
+        }
+    }
+    let xj = r[N - 1] * inv_j;
+    r[N - 1] = xj;
+    if xj != 0.0 {
+        t[0] += -xj * uj[0];
+        for k in 0..N - 1 {
+            r[k] += -xj * uj[k + 1];
+        }
+    }
+    *rest = r;
+}
+
 /// y += a·x, unrolled when both have length `N` (≠ 0); the same arithmetic either way.
 #[inline(always)]
 fn axpy_n<const N: usize>(y: &mut [f64], a: f64, x: &[f64]) {
@@ -1141,7 +1260,7 @@ mod tests {
     }
 
     #[test]
-    fn sized_kernels_give_the_general_kernels_factors_to_the_bit() {
+    fn sized_kernels_give_the_general_kernels_factors_and_solves_to_the_bit() {
         // The unrolled kernels, with their pairs of pivots, claim the general path's products
         // and sums in its order. Odd and even numbers of band pivots, with and without a
         // groove (a pure band, where the pairs run) and cavitated sectors (zero rows of U).
@@ -1183,6 +1302,20 @@ mod tests {
                     bits(&sized) == bits(&general),
                     "{nz}x{nc}, {cavitated:?}, groove {groove:?}: the factors differ"
                 );
+                // And the substitutions, for one right-hand side and for three.
+                let n = nz * nc;
+                let mut s = 11;
+                let b: Vec<f64> = (0..3 * n).map(|_| lcg(&mut s) - 0.5).collect();
+                for k in [1, 3] {
+                    let (mut x1, mut x2) = (b[..k * n].to_vec(), b[..k * n].to_vec());
+                    sized.solve_many(&mut x1, k);
+                    general.solve_many(&mut x2, k);
+                    let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                    assert!(
+                        bits(&x1) == bits(&x2),
+                        "{nz}x{nc}, {cavitated:?}, groove {groove:?}: {k} solves differ"
+                    );
+                }
             }
         }
     }
