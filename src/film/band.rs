@@ -88,6 +88,10 @@ pub struct BandLu {
     inv_pivot: Vec<f64>,
     /// Largest entry per column of the matrix (pivot check).
     col_max: Vec<f64>,
+    /// Per band column, the first row that may hold a non-zero: the column's own entries
+    /// above the diagonal (the elimination fills only below a row that holds one). Where it
+    /// is the diagonal, U's column is zero above it, and the back substitution skips it.
+    top: Vec<usize>,
     /// Border Schur complement, assembled dense (nz × nz, row-major), then factored.
     corner: Vec<f64>,
     corner_lu: Option<nalgebra::linalg::LU<f64, nalgebra::Dyn, nalgebra::Dyn>>,
@@ -158,6 +162,7 @@ impl BandLu {
         reset(&mut self.corner, nz * nz);
         reset(&mut self.inv_pivot, m);
         reset(&mut self.col_max, n);
+        self.top.resize(n, 0);
         reset(&mut self.edge_band, 2 * nz * w);
         reset(&mut self.edge_right, 2 * nz * nz);
         // (Every slot is written when its column is loaded.)
@@ -235,6 +240,7 @@ impl BandLu {
             bottom: &mut self.bottom,
             inv_pivot: &mut self.inv_pivot,
             col_max: &mut self.col_max,
+            top: &mut self.top,
             corner: &mut self.corner,
         };
         #[cfg(target_arch = "x86_64")]
@@ -445,12 +451,14 @@ impl BandLu {
                 i -= 2;
                 let u = &self.upper_t[i * N..(i + 2) * N];
                 let inv = (self.inv_pivot[i + 1], self.inv_pivot[i]);
-                backward_pair::<N>(x, i + 1, u, inv);
+                let zero = (self.top[i + 1] == i + 1, self.top[i] == i);
+                backward_pair::<N>(x, i + 1, u, inv, zero);
             }
             for i in (lowest..i).rev() {
                 let xi = x[i] * self.inv_pivot[i];
                 x[i] = xi;
-                if xi != 0.0 {
+                // (A zero column of U: nothing to subtract.)
+                if xi != 0.0 && self.top[i] != i {
                     axpy_fixed::<N>(&mut x[i - N..i], -xi, &self.upper_t[i * N..(i + 1) * N]);
                 }
             }
@@ -458,7 +466,8 @@ impl BandLu {
                 let lo = i.saturating_sub(nz);
                 let xi = x[i] * self.inv_pivot[i];
                 x[i] = xi;
-                if xi != 0.0 {
+                // (A zero column of U: nothing to subtract.)
+                if xi != 0.0 && self.top[i] != i {
                     axpy_n::<N>(
                         &mut x[lo..i],
                         -xi,
@@ -473,8 +482,9 @@ impl BandLu {
             i -= 2;
             let u = &self.upper_t[i * N..(i + 2) * N];
             let inv = (self.inv_pivot[i + 1], self.inv_pivot[i]);
+            let zero = (self.top[i + 1] == i + 1, self.top[i] == i);
             for x in b.chunks_exact_mut(n).take(k) {
-                backward_pair::<N>(x, i + 1, u, inv);
+                backward_pair::<N>(x, i + 1, u, inv, zero);
             }
         }
         for i in (lowest..i).rev() {
@@ -483,7 +493,7 @@ impl BandLu {
             for x in b.chunks_exact_mut(n).take(k) {
                 let xi = x[i] * inv;
                 x[i] = xi;
-                if xi != 0.0 {
+                if xi != 0.0 && self.top[i] != i {
                     axpy_fixed::<N>(&mut x[i - N..i], -xi, u);
                 }
             }
@@ -495,7 +505,7 @@ impl BandLu {
             for x in b.chunks_exact_mut(n).take(k) {
                 let xi = x[i] * inv;
                 x[i] = xi;
-                if xi != 0.0 {
+                if xi != 0.0 && self.top[i] != i {
                     axpy_n::<N>(&mut x[lo..i], -xi, u);
                 }
             }
@@ -537,6 +547,7 @@ struct Parts<'a> {
     bottom: &'a mut [f64],
     inv_pivot: &'a mut [f64],
     col_max: &'a mut [f64],
+    top: &'a mut [usize],
     corner: &'a mut [f64],
 }
 
@@ -566,7 +577,8 @@ fn edge_index(c: usize, nz: usize, m: usize) -> usize {
 }
 
 /// Loads band column c and border row c into the windows' slot `slot`: the interior from the
-/// matrix (and its largest entry into `col_max`), the ends from their copies.
+/// matrix (and its largest entry into `col_max`, its first non-zero row into `top`), the ends
+/// from their copies.
 #[inline(always)]
 fn load_column<const N: usize>(
     c: usize,
@@ -575,7 +587,7 @@ fn load_column<const N: usize>(
     src: &Source<'_>,
     window: &mut [f64],
     right_window: &mut [f64],
-    col_max: &mut [f64],
+    (col_max, top): (&mut [f64], &mut [usize]),
 ) {
     let w = 2 * nz + 1;
     let col = &mut window[slot * w..(slot + 1) * w];
@@ -613,10 +625,22 @@ fn load_column<const N: usize>(
             col[offset[d]] = v;
         }
         col_max[c] = cmax;
+        // Above the diagonal only the θ- and axial neighbours upstream (rows c − nz, c − 1).
+        top[c] = if col[0] != 0.0 {
+            c - nz
+        } else if col[nz - 1] != 0.0 {
+            c - 1
+        } else {
+            c
+        };
     } else {
         let e = edge_index(c, nz, m);
         col.copy_from_slice(&src.edge_band[e * w..(e + 1) * w]);
         row.copy_from_slice(&src.edge_right[e * nz..(e + 1) * nz]);
+        top[c] = col[..nz]
+            .iter()
+            .position(|&v| v != 0.0)
+            .map_or(c, |k| c + k - nz);
     }
 }
 
@@ -663,6 +687,7 @@ fn eliminate<const N: usize>(p: Parts<'_>) -> Result<(), BandRefusal> {
         bottom,
         inv_pivot,
         col_max,
+        top,
         corner,
     } = p;
     let w = 2 * nz + 1;
@@ -670,7 +695,7 @@ fn eliminate<const N: usize>(p: Parts<'_>) -> Result<(), BandRefusal> {
     // Column (and border row) j lives at j − base of the windows.
     let mut base = 0;
     for c in 0..(nz + 1).min(m) {
-        load_column::<N>(c, c, (nz, m), &source, window, right_window, col_max);
+        load_column::<N>(c, c, (nz, m), &source, window, right_window, (col_max, top));
     }
     // Row i of U (right of the diagonal) and column i of L (below it), contiguous; the next
     // pivot's row of U when two go together.
@@ -689,7 +714,15 @@ fn eliminate<const N: usize>(p: Parts<'_>) -> Result<(), BandRefusal> {
                     right_window.copy_within((i - base) * nz..(c - base) * nz, 0);
                     base = i;
                 }
-                load_column::<N>(c, c - base, (nz, m), &source, window, right_window, col_max);
+                load_column::<N>(
+                    c,
+                    c - base,
+                    (nz, m),
+                    &source,
+                    window,
+                    right_window,
+                    (col_max, &mut *top),
+                );
             }
         }
         let band = &mut *window;
@@ -1014,9 +1047,16 @@ fn forward_pair<const N: usize>(x: &mut [f64], i: usize, la: &[f64], lb: &[f64])
 /// and i above their diagonals, N entries each; `inv`: the inverses of pivots i and i − 1):
 /// x[i − 1 − N..=i] loaded once, x[i] scaled and its product subtracted, x[i − 1] scaled and
 /// its product subtracted, stored once; bit-identical to two one-pivot passes, as
-/// [`forward_pair`].
+/// [`forward_pair`]. `zero`: whether U's columns i and i − 1 are zero above the diagonal
+/// ([`BandLu::top`]), whose products are then not formed.
 #[inline(always)]
-fn backward_pair<const N: usize>(x: &mut [f64], i: usize, u: &[f64], (inv_i, inv_j): (f64, f64)) {
+fn backward_pair<const N: usize>(
+    x: &mut [f64],
+    i: usize,
+    u: &[f64],
+    (inv_i, inv_j): (f64, f64),
+    (zi, zj): (bool, bool),
+) {
     let (uj, ui) = u.split_at(N);
     let (ui, uj): (&[f64; N], &[f64; N]) = (ui.try_into().unwrap(), uj.try_into().unwrap());
     let (t, rest) = x[i - 1 - N..=i].split_at_mut(1);
@@ -1025,14 +1065,14 @@ fn backward_pair<const N: usize>(x: &mut [f64], i: usize, u: &[f64], (inv_i, inv
     let mut r = *rest;
     let xi = last[0] * inv_i;
     last[0] = xi;
-    if xi != 0.0 {
+    if xi != 0.0 && !zi {
         for k in 0..N {
             r[k] += -xi * ui[k];
         }
     }
     let xj = r[N - 1] * inv_j;
     r[N - 1] = xj;
-    if xj != 0.0 {
+    if xj != 0.0 && !zj {
         t[0] += -xj * uj[0];
         for k in 0..N - 1 {
             r[k] += -xj * uj[k + 1];
@@ -1301,6 +1341,23 @@ mod tests {
                 assert!(
                     bits(&sized) == bits(&general),
                     "{nz}x{nc}, {cavitated:?}, groove {groove:?}: the factors differ"
+                );
+                // Where `top` says a column of U is zero above its diagonal (the back
+                // substitution skips it), it is.
+                let mut zero_columns = 0;
+                for j in 0..sized.m {
+                    if sized.top[j] == j {
+                        zero_columns += 1;
+                        let col = &sized.upper_t[j * nz..(j + 1) * nz];
+                        assert!(
+                            col[nz.saturating_sub(j)..].iter().all(|&u| u == 0.0),
+                            "{nz}x{nc}, {cavitated:?}: column {j} of U is not zero"
+                        );
+                    }
+                }
+                assert!(
+                    cavitated.is_empty() || zero_columns >= nz,
+                    "{nz}x{nc}: none seen"
                 );
                 // And the substitutions, for one right-hand side and for three.
                 let n = nz * nc;
