@@ -271,6 +271,15 @@ impl BandLu {
         Ok(())
     }
 
+    /// Whether band column c is an upwind column of a cavitated region, loaded from the matrix
+    /// with no entry above its diagonal (`top` there) and so no fill below it: its multipliers
+    /// are the axial neighbour's (first) and the θ-neighbour's downstream (last) alone, and
+    /// [`BandLu::factorize`] stores only those two.
+    #[inline(always)]
+    fn upwind(&self, c: usize) -> bool {
+        self.top[c] == c && c >= self.nz
+    }
+
     /// Solves A·x = b in place for one right-hand side of length [`BandLu::dim`].
     pub fn solve_in_place(&self, b: &mut [f64]) {
         self.solve_many(b, 1);
@@ -360,8 +369,9 @@ impl BandLu {
                 .chunks_exact(2 * N.max(1))
                 .enumerate()
             {
-                let (la, lb) = l.split_at(N);
-                forward_pair::<N>(x, 2 * p, la, lb);
+                let i = 2 * p;
+                let upwind = (self.upwind(i), self.upwind(i + 1));
+                forward_pair::<N>(x, i, l.split_at(N), upwind);
             }
             for (i, l) in self.lower_t[..full * N]
                 .chunks_exact(N.max(1))
@@ -390,9 +400,10 @@ impl BandLu {
                 .chunks_exact(2 * N.max(1))
                 .enumerate()
             {
-                let (la, lb) = l.split_at(N);
+                let i = 2 * p;
+                let upwind = (self.upwind(i), self.upwind(i + 1));
                 for x in b.chunks_exact_mut(n).take(k) {
-                    forward_pair::<N>(x, 2 * p, la, lb);
+                    forward_pair::<N>(x, i, l.split_at(N), upwind);
                 }
             }
             for (i, l) in self.lower_t[..full * N]
@@ -744,6 +755,7 @@ fn eliminate<const N: usize>(p: Parts<'_>) -> Result<(), BandRefusal> {
                 (inv, col_max[i + 1]),
                 (lower_t, upper_t),
                 (&mut urow, &mut urow2),
+                (top[i] == i && i >= nz, top[i + 1] == i + 1 && i + 1 >= nz),
             )?;
             // The border rows, pivot by pivot as in the one-pivot path (they are apart from
             // the band).
@@ -862,6 +874,7 @@ fn interior_pair<const N: usize>(
     (inv, col_max_next): (f64, f64),
     (lower_t, upper_t): (&mut [f64], &mut [f64]),
     (urow, urow2): (&mut [f64], &mut [f64]),
+    upwind: (bool, bool),
 ) -> Result<f64, BandRefusal> {
     let w = 2 * N + 1;
     // Every array the pair touches, sliced once to lengths fixed by N (so that no index
@@ -872,10 +885,10 @@ fn interior_pair<const N: usize>(
     let ut = &mut upper_t[(i + 1) * N..(i + 2 + N) * N];
     let lt = &mut lower_t[i * N..(i + 2) * N];
     let (urow, urow2) = (&mut urow[..N], &mut urow2[..N]);
-    // Pivot i's multipliers.
+    // Pivot i's multipliers (only into L's layout: nothing reads the window's column i again;
+    // an upwind column's two alone, [`BandLu::upwind`]).
     let la: [f64; N] = std::array::from_fn(|k| cols[N + 1 + k] * inv);
-    cols[N + 1..2 * N + 1].copy_from_slice(&la);
-    lt[..N].copy_from_slice(&la);
+    store_multipliers::<N>(&mut lt[..N], &la, upwind.0);
     // Column i + 1: U(i, i + 1), then pivot i + 1 and its multipliers.
     let o1 = w + N - 1;
     let u0 = cols[o1];
@@ -891,8 +904,7 @@ fn interior_pair<const N: usize>(
     let inv2 = 1.0 / piv;
     let b0 = o1 + 2;
     let lb: [f64; N] = std::array::from_fn(|k| cols[b0 + k] * inv2);
-    cols[b0..b0 + N].copy_from_slice(&lb);
-    lt[N..].copy_from_slice(&lb);
+    store_multipliers::<N>(&mut lt[N..], &lb, upwind.1);
     // Pivot i's multipliers of rows i + 2..i + N (it does not reach row i + N + 1).
     let mut la_next = [0.0; N];
     la_next[..N - 1].copy_from_slice(&la[1..]);
@@ -996,6 +1008,18 @@ fn interior_pivot<const N: usize>(
     }
 }
 
+/// Stores a pivot's multipliers `l` into `lt` (L's layout): all of them, or for an upwind
+/// column ([`BandLu::upwind`]) its first and last, the only ones the substitution reads.
+#[inline(always)]
+fn store_multipliers<const N: usize>(lt: &mut [f64], l: &[f64; N], upwind: bool) {
+    if upwind {
+        lt[0] = l[0];
+        lt[N - 1] = l[N - 1];
+    } else {
+        lt.copy_from_slice(l);
+    }
+}
+
 /// Zeroes a band column (2N + 1 entries) and a border row (N) of the windows.
 #[inline(always)]
 fn fill_zero<const N: usize>(col: &mut [f64], row: &mut [f64]) {
@@ -1021,7 +1045,12 @@ fn axpy_fixed<const N: usize>(y: &mut [f64], a: f64, x: &[f64]) {
 /// in their order (bit-identical), without the second pass reloading, one entry further on,
 /// what the first just stored.
 #[inline(always)]
-fn forward_pair<const N: usize>(x: &mut [f64], i: usize, la: &[f64], lb: &[f64]) {
+fn forward_pair<const N: usize>(
+    x: &mut [f64],
+    i: usize,
+    (la, lb): (&[f64], &[f64]),
+    (upwind_i, upwind_j): (bool, bool),
+) {
     let (la, lb): (&[f64; N], &[f64; N]) = (la.try_into().unwrap(), lb.try_into().unwrap());
     let xi = x[i];
     let (head, rest) = x[i + 1..i + 2 + N].split_at_mut(1);
@@ -1030,13 +1059,22 @@ fn forward_pair<const N: usize>(x: &mut [f64], i: usize, la: &[f64], lb: &[f64])
     let mut r = *rest;
     if xi != 0.0 {
         x0 += -xi * la[0];
-        for k in 0..N - 1 {
-            r[k] += -xi * la[k + 1];
+        if upwind_i {
+            r[N - 2] += -xi * la[N - 1];
+        } else {
+            for k in 0..N - 1 {
+                r[k] += -xi * la[k + 1];
+            }
         }
     }
     if x0 != 0.0 {
-        for k in 0..N {
-            r[k] += -x0 * lb[k];
+        if upwind_j {
+            r[0] += -x0 * lb[0];
+            r[N - 1] += -x0 * lb[N - 1];
+        } else {
+            for k in 0..N {
+                r[k] += -x0 * lb[k];
+            }
         }
     }
     head[0] = x0;
