@@ -292,8 +292,11 @@ impl BandLu {
     pub fn solve_many(&self, b: &mut [f64], k: usize) {
         let n = self.dim();
         let b = &mut b[..n * k];
+        // The ring cut at `shift`: into the factors' numbering and back (through a copy of the
+        // shorter part: `rotate_left` took a percent of a cycle's time).
+        let mut spill = Vec::new();
         for col in b.chunks_exact_mut(n) {
-            col.rotate_left(self.shift);
+            rotate_by_copy(col, self.shift, &mut spill);
         }
         #[cfg(test)]
         let general = self.general_kernel;
@@ -321,7 +324,7 @@ impl BandLu {
             self.substitute_sized(b, k);
         }
         for col in b.chunks_exact_mut(n) {
-            col.rotate_right(self.shift);
+            rotate_by_copy(col, n - self.shift, &mut spill);
         }
     }
 
@@ -1008,6 +1011,26 @@ fn interior_pivot<const N: usize>(
     }
 }
 
+/// `x.rotate_left(mid)` through `spill` (the same values moved).
+#[inline]
+fn rotate_by_copy(x: &mut [f64], mid: usize, spill: &mut Vec<f64>) {
+    let n = x.len();
+    let mid = if mid >= n { 0 } else { mid };
+    if mid == 0 {
+        return;
+    }
+    spill.clear();
+    if mid <= n - mid {
+        spill.extend_from_slice(&x[..mid]);
+        x.copy_within(mid.., 0);
+        x[n - mid..].copy_from_slice(spill);
+    } else {
+        spill.extend_from_slice(&x[mid..]);
+        x.copy_within(..mid, n - mid);
+        x[..n - mid].copy_from_slice(spill);
+    }
+}
+
 /// Stores a pivot's multipliers `l` into `lt` (L's layout): all of them, or for an upwind
 /// column ([`BandLu::upwind`]) its first and last, the only ones the substitution reads.
 #[inline(always)]
@@ -1411,6 +1434,20 @@ mod tests {
                         "{nz}x{nc}, {cavitated:?}, groove {groove:?}: {k} solves differ"
                     );
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn rotation_by_copy_is_rotate_left() {
+        let mut spill = Vec::new();
+        for n in [1, 2, 5, 24, 240] {
+            for mid in [0, 1, n / 3, n / 2, n - 1, n] {
+                let mut a: Vec<f64> = (0..n).map(|i| i as f64).collect();
+                let mut b = a.clone();
+                rotate_by_copy(&mut a, mid, &mut spill);
+                b.rotate_left(mid % n.max(1));
+                assert_eq!(a, b, "n {n}, mid {mid}");
             }
         }
     }
