@@ -1386,9 +1386,21 @@ mod tests {
                     ..BandLu::default()
                 };
                 general.factorize(&pattern, &v).unwrap();
+                // (Of an upwind column's multipliers only the two the substitution reads:
+                // the pairs store no others.)
+                let read = |i: usize, k: usize| !sized.upwind(i) || k == 0 || k == nz - 1;
+                let lower = |lu: &BandLu| -> Vec<f64> {
+                    let rows = lu.lower_t.chunks_exact(nz).take(lu.m).enumerate();
+                    rows.flat_map(|(i, l)| {
+                        l.iter()
+                            .enumerate()
+                            .map(move |(k, &x)| if read(i, k) { x } else { 0.0 })
+                    })
+                    .collect()
+                };
                 let bits = |lu: &BandLu| -> Vec<Vec<u64>> {
                     [
-                        &lu.lower_t,
+                        &lower(lu),
                         &lu.upper_t,
                         &lu.right_t,
                         &lu.inv_pivot,
