@@ -277,7 +277,7 @@ impl BandLu {
     /// [`BandLu::factorize`] stores only those two.
     #[inline(always)]
     fn upwind(&self, c: usize) -> bool {
-        self.top[c] == c && c >= self.nz
+        is_upwind(&self.top, c, self.nz)
     }
 
     /// Solves A·x = b in place for one right-hand side of length [`BandLu::dim`].
@@ -758,7 +758,7 @@ fn eliminate<const N: usize>(p: Parts<'_>) -> Result<(), BandRefusal> {
                 (inv, col_max[i + 1]),
                 (lower_t, upper_t),
                 (&mut urow, &mut urow2),
-                (top[i] == i && i >= nz, top[i + 1] == i + 1 && i + 1 >= nz),
+                (is_upwind(top, i, nz), is_upwind(top, i + 1, nz)),
             )?;
             // The border rows, pivot by pivot as in the one-pivot path (they are apart from
             // the band).
@@ -1029,6 +1029,12 @@ fn rotate_by_copy(x: &mut [f64], mid: usize, spill: &mut Vec<f64>) {
         x.copy_within(..mid, n - mid);
         x[..n - mid].copy_from_slice(spill);
     }
+}
+
+/// [`BandLu::upwind`] on the elimination's `top` (`nz`: n_axial).
+#[inline(always)]
+fn is_upwind(top: &[usize], c: usize, nz: usize) -> bool {
+    top[c] == c && c >= nz
 }
 
 /// Stores a pivot's multipliers `l` into `lt` (L's layout): all of them, or for an upwind
