@@ -288,6 +288,8 @@ const KAPPA: f64 = 1.0;
 /// mirrored across, so the answers stay those of the full grid.
 pub struct FilmSolver {
     problem: FilmProblem,
+    /// The problem viscosity's maps from reduced pressure, constants evaluated once.
+    reduced: crate::oil::ReducedPressureMap,
     /// The pattern solved on: the problem's grid, or its axial half (`mirror_face`).
     pattern: Arc<FilmPattern>,
     /// The caller's full-grid pattern (kept to leave the half grid).
@@ -814,6 +816,7 @@ impl FilmSolver {
             problem.viscosity,
         );
         Ok(Self {
+            reduced: problem.viscosity.reduced_map(),
             problem,
             settings,
             surface,
@@ -2182,14 +2185,14 @@ impl FilmSolver {
     /// Pressure (Pa) from the universal variable of cell c.
     fn pressure_of(&self, c: usize) -> f64 {
         let q = self.u[c].max(0.0) * self.p_ref;
-        self.problem.viscosity.pressure_of_reduced(q)
+        self.reduced.pressure(q)
     }
 
     /// dp/du of a cell (u = q/p_ref): p_ref·η(p)/η(0); 0 where the film is cavitated or fed.
     pub(crate) fn dp_du(&self, c: usize) -> f64 {
         if self.u[c] > 0.0 && !self.is_supply[c] {
             let q = self.u[c] * self.p_ref;
-            self.p_ref * self.problem.viscosity.pressure_factor_of_reduced(q)
+            self.p_ref * self.reduced.factor(q)
         } else {
             0.0
         }

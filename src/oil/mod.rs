@@ -29,8 +29,9 @@ pub use database::{database, Oil, OilDatabase};
 pub use fit::{fit_oil, GradeParameters};
 pub use grade::{check_grade, grade_limits, winter_limits, Grade, GradeLimits, WinterLimits};
 pub use viscosity::{
-    density_kg_m3, walther_kv_mm2_s, Cross, FilmViscosity, ViscosityModel, Vogel,
-    DEFAULT_BARUS_LIMIT_PA, DENSITY_EXPANSION_PER_K, HTHS_SHEAR_RATE_PER_S, HTHS_TEMPERATURE_C,
+    density_kg_m3, walther_kv_mm2_s, Cross, FilmViscosity, ReducedPressureMap, ViscosityModel,
+    Vogel, DEFAULT_BARUS_LIMIT_PA, DENSITY_EXPANSION_PER_K, HTHS_SHEAR_RATE_PER_S,
+    HTHS_TEMPERATURE_C,
 };
 
 /// Errors of the oil module: bad input, unknown names, grade violations, failed fits, bad data.

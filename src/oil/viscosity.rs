@@ -321,6 +321,10 @@ impl FilmViscosity {
             // isoviscous film's friction took one per cell and step).
             return 1.0;
         }
+        if p_pa == 0.0 && self.barus_limit_pa >= 0.0 {
+            // exp(α·0) (a cavitated or unloaded cell), without the call.
+            return 1.0;
+        }
         (self.alpha_per_pa * p_pa.min(self.barus_limit_pa)).exp()
     }
 
@@ -342,39 +346,38 @@ impl FilmViscosity {
     /// Inverse of [`FilmViscosity::reduced_pressure`], Pa. With the pure law
     /// (`barus_limit_pa` infinite) q ≥ 1/α has no pressure and gives +∞ or NaN.
     pub fn pressure_of_reduced(&self, q_pa: f64) -> f64 {
-        let a = self.alpha_per_pa;
-        if a <= 0.0 {
-            return q_pa;
-        }
-        let pc = self.barus_limit_pa;
-        let qc = if pc.is_finite() {
-            -(-a * pc).exp_m1() / a
-        } else {
-            f64::INFINITY
-        };
-        if q_pa <= qc {
-            -(-a * q_pa).ln_1p() / a
-        } else {
-            pc + (q_pa - qc) * (a * pc).exp()
-        }
+        self.reduced_map().pressure(q_pa)
     }
 
     /// η(p)/η(0) at the pressure of reduced pressure `q_pa` (Pa), that is
     /// [`FilmViscosity::pressure_factor`] of [`FilmViscosity::pressure_of_reduced`]: below the
-    /// limit e^(αp) = 1/(1 − αq) exactly, so one division and one exponential (the cap) in
-    /// place of three transcendental functions (dp/du of every pressurised cell in every
-    /// linearization, BENCHMARKS.md session 26).
+    /// limit e^(αp) = 1/(1 − αq) exactly, so one division in place of three transcendental
+    /// functions (dp/du of every pressurised cell in every linearization, BENCHMARKS.md
+    /// session 26).
     pub fn pressure_factor_of_reduced(&self, q_pa: f64) -> f64 {
+        self.reduced_map().factor(q_pa)
+    }
+
+    /// The maps from reduced pressure of [`Self::pressure_of_reduced`] and
+    /// [`Self::pressure_factor_of_reduced`] with their constants (the limit's reduced pressure
+    /// and factor) evaluated once: a film evaluates them at every cell of every pass, and the
+    /// constants' exponentials were a tenth of a piezoviscous cycle (BENCHMARKS.md, session 29).
+    pub fn reduced_map(&self) -> ReducedPressureMap {
         let a = self.alpha_per_pa;
-        if a <= 0.0 {
-            return self.pressure_factor(self.pressure_of_reduced(q_pa));
-        }
-        let cap = (a * self.barus_limit_pa).exp();
-        let d = 1.0 - a * q_pa;
-        if d > 0.0 {
-            (1.0 / d).min(cap)
+        let pc = self.barus_limit_pa;
+        let (qc, cap) = if a <= 0.0 {
+            (f64::INFINITY, f64::NAN)
+        } else if pc.is_finite() {
+            (-(-a * pc).exp_m1() / a, (a * pc).exp())
         } else {
-            cap
+            (f64::INFINITY, f64::INFINITY)
+        };
+        ReducedPressureMap {
+            viscosity: *self,
+            alpha_per_pa: a,
+            limit_pa: pc,
+            q_limit_pa: qc,
+            cap,
         }
     }
 
@@ -384,9 +387,128 @@ impl FilmViscosity {
     }
 }
 
+/// [`FilmViscosity`]'s maps from the reduced pressure q (the Reynolds equation's unknown)
+/// to the pressure and to η(p)/η(0), with the Barus limit's constants evaluated once
+/// ([`FilmViscosity::reduced_map`]). The same numbers as the viscosity's own methods.
+#[derive(Clone, Copy, Debug)]
+pub struct ReducedPressureMap {
+    /// The viscosity, for α ≤ 0 (the pressure is q).
+    viscosity: FilmViscosity,
+    /// Barus coefficient α, 1/Pa.
+    alpha_per_pa: f64,
+    /// Barus limit, Pa.
+    limit_pa: f64,
+    /// Reduced pressure at the limit, (1 − e^(−α·limit))/α, Pa (∞ for the pure law or α ≤ 0).
+    q_limit_pa: f64,
+    /// η/η(0) at and above the limit, e^(α·limit) (unused for α ≤ 0).
+    cap: f64,
+}
+
+impl ReducedPressureMap {
+    /// Pressure of reduced pressure `q_pa`, Pa ([`FilmViscosity::pressure_of_reduced`]).
+    #[inline]
+    pub fn pressure(&self, q_pa: f64) -> f64 {
+        let a = self.alpha_per_pa;
+        // A cavitated or unloaded cell: −ln(1 − α·0)/α is this zero, sign and all.
+        if a <= 0.0 || q_pa == 0.0 {
+            return q_pa;
+        }
+        if q_pa <= self.q_limit_pa {
+            -(-a * q_pa).ln_1p() / a
+        } else {
+            self.limit_pa + (q_pa - self.q_limit_pa) * self.cap
+        }
+    }
+
+    /// η(p)/η(0) at the pressure of reduced pressure `q_pa`
+    /// ([`FilmViscosity::pressure_factor_of_reduced`]).
+    #[inline]
+    pub fn factor(&self, q_pa: f64) -> f64 {
+        let a = self.alpha_per_pa;
+        if a <= 0.0 {
+            return self.viscosity.pressure_factor(q_pa);
+        }
+        let d = 1.0 - a * q_pa;
+        if d > 0.0 {
+            (1.0 / d).min(self.cap)
+        } else {
+            self.cap
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The map's hoisted constants change no bit: against the closed forms written out with
+    /// their constants evaluated at every call (as before session 29), for zeros of both
+    /// signs, below, at and above a limit, the pure law and an isoviscous film.
+    #[test]
+    fn the_reduced_pressure_map_is_the_closed_form_to_the_bit() {
+        let direct_pressure = |v: &FilmViscosity, q: f64| {
+            let a = v.alpha_per_pa;
+            if a <= 0.0 {
+                return q;
+            }
+            let pc = v.barus_limit_pa;
+            let qc = if pc.is_finite() {
+                -(-a * pc).exp_m1() / a
+            } else {
+                f64::INFINITY
+            };
+            if q <= qc {
+                -(-a * q).ln_1p() / a
+            } else {
+                pc + (q - qc) * (a * pc).exp()
+            }
+        };
+        let direct_factor = |v: &FilmViscosity, q: f64| {
+            let a = v.alpha_per_pa;
+            if a <= 0.0 {
+                return v.pressure_factor(direct_pressure(v, q));
+            }
+            let cap = (a * v.barus_limit_pa).exp();
+            let d = 1.0 - a * q;
+            if d > 0.0 {
+                (1.0 / d).min(cap)
+            } else {
+                cap
+            }
+        };
+        for (alpha, limit) in [(1.5e-8, 0.5e9), (1.5e-8, f64::INFINITY), (0.0, 0.5e9)] {
+            let v = FilmViscosity {
+                eta0_pas: 0.007,
+                alpha_per_pa: alpha,
+                cross: None,
+                barus_limit_pa: limit,
+            };
+            let map = v.reduced_map();
+            for q in [0.0, -0.0, 1.0, 1e6, 3e7, 6e7, 0.3e9, 1e9] {
+                let (p, f) = (map.pressure(q), map.factor(q));
+                assert_eq!(
+                    p.to_bits(),
+                    direct_pressure(&v, q).to_bits(),
+                    "{alpha} {limit} {q}"
+                );
+                assert_eq!(
+                    f.to_bits(),
+                    direct_factor(&v, q).to_bits(),
+                    "{alpha} {limit} {q}"
+                );
+            }
+        }
+        // And the factor at zero pressure is one, with or without its exponential.
+        let v = FilmViscosity {
+            eta0_pas: 0.007,
+            alpha_per_pa: 1.5e-8,
+            cross: None,
+            barus_limit_pa: 0.5e9,
+        };
+        for p in [0.0, -0.0] {
+            assert_eq!(v.pressure_factor(p), (v.alpha_per_pa * p).exp());
+        }
+    }
 
     #[test]
     fn pressure_factor_of_reduced_is_the_factor_at_the_pressure() {
