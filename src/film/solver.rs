@@ -333,6 +333,10 @@ pub struct FilmSolver {
     /// ([`asperity::CellAsperity`]), evaluated once per geometry update (the force, its
     /// linearization and the outputs all use it).
     asperity: Vec<CellAsperity>,
+    /// Every cell of `asperity` is zero ([`CellAsperity::is_zero`]: no cell near contact), so
+    /// the passes that sum asperity terms skip them, and an aligned geometry update leaves
+    /// such columns unwritten (they were 40 of a cell's 112 bytes written per update).
+    asperity_zero: bool,
     /// Expected gap h_T/c per cell and its derivative per metre (transient term).
     ht_cell: Vec<f64>,
     dht_cell: Vec<f64>,
@@ -839,6 +843,7 @@ impl FilmSolver {
             h_cell: vec![0.0; n],
             h_cell_min: 0.0,
             asperity: vec![CellAsperity::default(); n],
+            asperity_zero: true,
             ht_cell: vec![0.0; n],
             dht_cell: vec![0.0; n],
             transient: None,
@@ -1432,6 +1437,8 @@ impl FilmSolver {
         // An aligned journal on a rigid shell: the gap depends on θ only, so every cell and
         // face of a column of cells has the same coefficients (bit for bit: the same
         // arguments), looked up once per column instead of once per cell.
+        let was_zero = self.asperity_zero;
+        let mut all_zero = true;
         if st.tilt_x == 0.0 && st.tilt_y == 0.0 && delta.is_none() && !relief.is_active() {
             for j in 0..nc {
                 let h = gap(cos_c[j], sin_c[j], 0.0);
@@ -1443,7 +1450,12 @@ impl FilmSolver {
                 let t_scale = th_face_factor[j] * d_zeta / d_theta;
                 let cells = j * nz..(j + 1) * nz;
                 h_cell[cells.clone()].fill(h);
-                asperity[cells.clone()].fill(pa);
+                // A column away from contact in a film that had none: its zeros are there.
+                let zero = pa.is_zero();
+                if !(zero && was_zero) {
+                    asperity[cells.clone()].fill(pa);
+                }
+                all_zero &= zero;
                 ht_cell[cells.clone()].fill(ht);
                 dht_cell[cells.clone()].fill(dht);
                 t_th[cells.clone()].fill(kx * t_scale);
@@ -1464,6 +1476,7 @@ impl FilmSolver {
                 }
             }
             self.h_cell_min = h_min;
+            self.asperity_zero = all_zero;
             if sigma == 0.0 && h_min <= 0.0 {
                 return Err(FilmError::FilmCollapsed { h_min_m: h_min });
             }
@@ -1489,6 +1502,7 @@ impl FilmSolver {
                     |zq| gap(cc, sc, zq) + dcell,
                     (z, dz_cell, h, slope * half_dz + relief.gap_m(z, g.length_m)),
                 );
+                all_zero &= asperity[idx].is_zero();
                 (ht_cell[idx], dht_cell[idx]) = table.expected_gap(h);
                 h_min = h_min.min(h);
                 // θ-face j+½: deformation interpolated from the two cells.
@@ -1531,6 +1545,7 @@ impl FilmSolver {
             }
         }
         self.h_cell_min = h_min;
+        self.asperity_zero = all_zero;
         if sigma == 0.0 && h_min <= 0.0 {
             return Err(FilmError::FilmCollapsed { h_min_m: h_min });
         }
@@ -2267,6 +2282,7 @@ impl FilmSolver {
         let mut thinnest = (0, 0, 0.0);
         let mut cav_cells = 0usize;
         let mut fill = vec![1.0; n];
+        let (mut cf_h, mut cf) = (f64::NAN, super::coefficients::Coeffs::default());
         for j in 0..nc {
             let (cc, sc) = (self.cos_c[j], self.sin_c[j]);
             let jp = (j + 1) % nc;
@@ -2287,7 +2303,11 @@ impl FilmSolver {
                 let pc = p[c];
                 sol.hydro_force_n[0] += pc * cc * da;
                 sol.hydro_force_n[1] += pc * sc * da;
-                let asp = self.asperity[c];
+                let asp = if self.asperity_zero {
+                    CellAsperity::default()
+                } else {
+                    self.asperity[c]
+                };
                 let pa = asp.p0;
                 sol.asperity_force_n[0] += pa * cc * da;
                 sol.asperity_force_n[1] += pa * sc * da;
@@ -2314,8 +2334,12 @@ impl FilmSolver {
                 if !full {
                     continue;
                 }
-                // Shear stress on the journal (paper eq. 24).
-                let cf = self.coefficients.eval(h);
+                // Shear stress on the journal (paper eq. 24). The table's lookup once per gap
+                // (an aligned journal's column of cells shares one).
+                if h.to_bits() != cf_h.to_bits() {
+                    cf = self.coefficients.eval(h);
+                    cf_h = h;
+                }
                 let eta_p = prob.viscosity.eta0_pas * prob.viscosity.pressure_factor(p[c]);
                 let tau_c = eta_p * u_surf * cf.shear;
                 let dpdx = (p[jp * nz + k] - p[jm * nz + k]) / (2.0 * g.radius_m * self.d_theta);

@@ -72,6 +72,14 @@ pub(crate) struct CellAsperity {
 }
 
 impl CellAsperity {
+    /// Every term exactly +0 (the default: a cell beyond the contact's reach).
+    #[inline(always)]
+    pub fn is_zero(&self) -> bool {
+        (self.p0.to_bits() | self.p1.to_bits() | self.d0.to_bits() | self.d1.to_bits())
+            | self.d2.to_bits()
+            == 0
+    }
+
     /// A cell of uniform gap `h`: the centre value, no moments.
     pub fn uniform(contact: &Contact, h: f64, sigma: f64) -> Self {
         if h >= NEGLIGIBLE_LAMBDA * sigma {

@@ -287,7 +287,8 @@ impl FilmSolver {
     fn total_load(&self) -> [f64; 4] {
         let (nz, nc) = (self.nz, self.problem.grid.n_circ);
         let da = self.cell_area_m2();
-        let sigma = self.surface.sigma_m();
+        // (Zero asperity terms add nothing: each sum below stays as it is, bit for bit.)
+        let contact = self.surface.sigma_m() > 0.0 && !self.asperity_zero;
         let mut f = [0.0; 4];
         for j in 0..nc {
             let (cc, sc) = (self.cos_c[j], self.sin_c[j]);
@@ -295,7 +296,7 @@ impl FilmSolver {
                 let cell = j * nz + k;
                 let p = self.pressure_of(cell);
                 let z = self.z_c[k];
-                let asp = if sigma > 0.0 {
+                let asp = if contact {
                     self.asperity[cell].load((cc, sc), z)
                 } else {
                     [0.0; 4]
@@ -323,7 +324,7 @@ impl FilmSolver {
         let mut fa = [0.0; 4];
         let mut k = [[0.0; 4]; 4];
         // Elastic shell: the asperity load follows the cell's own pressure through δ = C·p.
-        let cm = if sigma > 0.0 {
+        let cm = if sigma > 0.0 && !self.asperity_zero {
             self.compliance.unwrap_or(0.0)
         } else {
             0.0
@@ -356,7 +357,7 @@ impl FilmSolver {
         }
         // The asperity load's own stiffness (at fixed film), a column of cells at a time.
         let mut k_asp = StiffnessSum::default();
-        if sigma > 0.0 {
+        if sigma > 0.0 && !self.asperity_zero {
             for j in 0..nc {
                 let mut g = [0.0; 3];
                 for kk in 0..nz {
