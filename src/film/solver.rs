@@ -337,6 +337,9 @@ pub struct FilmSolver {
     /// the passes that sum asperity terms skip them, and an aligned geometry update leaves
     /// such columns unwritten (they were 40 of a cell's 112 bytes written per update).
     asperity_zero: bool,
+    /// The Jacobian a bordered step fills beside its residual, for the next iteration
+    /// (swapped into `values` when the iteration goes on; see `bordered_iterations`).
+    values_ahead: Vec<f64>,
     /// Expected gap h_T/c per cell and its derivative per metre (transient term).
     ht_cell: Vec<f64>,
     dht_cell: Vec<f64>,
@@ -844,6 +847,7 @@ impl FilmSolver {
             h_cell_min: 0.0,
             asperity: vec![CellAsperity::default(); n],
             asperity_zero: true,
+            values_ahead: Vec::new(),
             ht_cell: vec![0.0; n],
             dht_cell: vec![0.0; n],
             transient: None,
@@ -1554,10 +1558,17 @@ impl FilmSolver {
 
     /// Flux residual for the universal variable `self.u`; returns (max |R|, residual scale).
     fn residual(&mut self) -> (f64, f64) {
+        let mut res = std::mem::take(&mut self.res);
+        let r = self.residual_into(&mut res);
+        self.res = res;
+        r
+    }
+
+    /// [`Self::residual`] written into `res` (of the film's length), reading the film only.
+    pub(super) fn residual_into(&self, res: &mut [f64]) -> (f64, f64) {
         let _t = Trace::new("residual", self.u.len());
         let (nz, nc) = (self.nz, self.problem.grid.n_circ);
         let u = &self.u;
-        let res = &mut self.res;
         res.iter_mut().for_each(|r| *r = 0.0);
         // The residual scale, as four running maxima (one chain of `max` per cell would bound
         // the loop by its latency; the largest of a set is the same in any grouping).
@@ -1639,13 +1650,29 @@ impl FilmSolver {
 
     /// Generalised Jacobian for the current branch of every cell.
     fn fill_jacobian(&mut self) {
-        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
-        let storage = self
-            .transient
+        let mut v = std::mem::take(&mut self.values);
+        self.fill_rigid_jacobian_into(&mut v);
+        self.values = v;
+        if let Some(cm) = self.compliance {
+            let storage = self.jacobian_storage();
+            self.add_elastic_jacobian(cm, storage);
+        }
+    }
+
+    /// The storage term's diagonal coefficient of a cavitated cell's column, over κ·h_T (0
+    /// outside a transient; includes the leading BDF coefficient).
+    fn jacobian_storage(&self) -> f64 {
+        self.transient
             .as_ref()
-            .map_or(0.0, |tr| tr.a0() * self.storage_coefficient(tr.dt_s));
+            .map_or(0.0, |tr| tr.a0() * self.storage_coefficient(tr.dt_s))
+    }
+
+    /// The Jacobian of a rigid shell (all of it without a compliance: [`Self::fill_jacobian`]
+    /// adds the elastic part) written into `v` (the pattern's values), reading the film only.
+    pub(super) fn fill_rigid_jacobian_into(&self, v: &mut [f64]) {
+        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
+        let storage = self.jacobian_storage();
         let p = &self.pattern;
-        let v = &mut self.values[..];
         // Every slot belongs to one column (cell): zeroing them all first is zeroing each
         // column's before it is written.
         v.fill(0.0);
@@ -1688,9 +1715,6 @@ impl FilmSolver {
                     }
                 }
             }
-        }
-        if let Some(cm) = self.compliance {
-            self.add_elastic_jacobian(cm, storage);
         }
     }
 
@@ -2248,8 +2272,7 @@ impl FilmSolver {
         let _t = Trace::new("outputs", self.u.len());
         let prob = &self.problem;
         let g = prob.geometry;
-        let (nz, nc) = (self.nz, prob.grid.n_circ);
-        let n = nz * nc;
+        let n = self.u.len();
         let alpha = prob.viscosity.alpha_per_pa;
         let qmax = self.u.iter().cloned().fold(0.0f64, f64::max) * self.p_ref;
         // Only the pure Barus law (no limit) has a largest reduced pressure, 1/α.
@@ -2258,10 +2281,6 @@ impl FilmSolver {
                 alpha_q: alpha * qmax,
             });
         }
-        let da = self.cell_area_m2();
-        let omega = prob.speed_rad_s;
-        let u_surf = omega * g.radius_m;
-        let sigma = self.surface.sigma_m();
         let mut p = vec![0.0; n];
         for (c, pc) in p.iter_mut().enumerate() {
             *pc = self.pressure_of(c);
@@ -2272,21 +2291,75 @@ impl FilmSolver {
             h_min_m: f64::INFINITY,
             ..Default::default()
         };
-        let mut f_full = 0.0;
-        let mut f_film = 0.0;
-        let mut f_asp = 0.0;
-        // Cells' worth of film area where asperities touch.
+        // Three independent reads of the film, on the pool's two cores when there are two
+        // (each sums its cells in the same order as one loop over them would).
+        let (cells, (friction, flows)) = beside(
+            || self.output_loads(st, &p, &mut sol),
+            || {
+                if full {
+                    (Some(self.output_friction(&p)), Some(self.output_flows()))
+                } else {
+                    (None, None)
+                }
+            },
+        );
+        let (thinnest, contact_area, cav_cells, fill) = cells;
+        let thinnest = self.refine_minimum_in_z(st, thinnest);
+        (sol.h_min_m, sol.h_min_theta_rad) = self.refine_minimum_in_theta(st, thinnest);
+        sol.h_min_z_m = thinnest.2;
+        sol.force_n = [
+            sol.hydro_force_n[0] + sol.asperity_force_n[0],
+            sol.hydro_force_n[1] + sol.asperity_force_n[1],
+        ];
+        if self.mirror_face {
+            // z is odd and the pressures even about the mid-plane: the moments vanish.
+            sol.moment_nm = [0.0, 0.0];
+        }
+        let omega = prob.speed_rad_s;
+        let [f_film, f_full, f_asp] = friction.unwrap_or([0.0; 3]);
+        sol.hydraulic_torque_nm = f_film * g.radius_m;
+        sol.hydraulic_torque_full_film_nm = f_full * g.radius_m;
+        sol.asperity_torque_nm = f_asp * g.radius_m;
+        sol.hydraulic_power_w = sol.hydraulic_torque_nm * omega;
+        sol.asperity_power_w = sol.asperity_torque_nm * omega;
+        sol.contact_ratio = contact_area / n as f64;
+        sol.cavitated_fraction = cav_cells as f64 / n as f64;
+        let Some([edge, supply_net, feed_in]) = flows else {
+            return Ok(sol);
+        };
+        // On the mirror half every flow has its mirror image (the closed mid-plane face
+        // carries none): count it twice.
+        let q_scale = self.q_ref * self.multiplicity() as f64;
+        sol.edge_flow_m3_s = edge * q_scale;
+        sol.supply_flow_m3_s = supply_net * q_scale;
+        sol.feed_inflow_m3_s = feed_in * q_scale;
+        if self.settings.keep_fields {
+            sol.pressure_pa = self.to_full_layout(&p);
+            sol.fill = self.to_full_layout(&fill);
+            sol.film_m = self.to_full_layout(&self.h_cell);
+        }
+        Ok(sol)
+    }
+
+    /// The outputs' loads and extremes at pressures `p`: film and asperity forces and moments,
+    /// p_max, the largest asperity pressure into `sol`; returns the thinnest film's column,
+    /// row and axial position among the cell centres and the edges, the cells' worth of film
+    /// area where asperities touch, the cavitated cells and the fill field.
+    fn output_loads(
+        &self,
+        st: &JournalState,
+        p: &[f64],
+        sol: &mut FilmSolution,
+    ) -> ((usize, usize, f64), f64, usize, Vec<f64>) {
+        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
+        let da = self.cell_area_m2();
+        let sigma = self.surface.sigma_m();
         let mut contact_area = 0.0;
-        // Column, row and axial position of the thinnest film among the cell centres and the
-        // edges.
         let mut thinnest = (0, 0, 0.0);
         let mut cav_cells = 0usize;
-        let mut fill = vec![1.0; n];
-        let (mut cf_h, mut cf) = (f64::NAN, super::coefficients::Coeffs::default());
+        let mut fill = vec![1.0; nz * nc];
         for j in 0..nc {
             let (cc, sc) = (self.cos_c[j], self.sin_c[j]);
-            let jp = (j + 1) % nc;
-            let jm = (j + nc - 1) % nc;
             for k in 0..nz {
                 let c = j * nz + k;
                 let z = self.z_c[k];
@@ -2331,9 +2404,39 @@ impl FilmSolver {
                         thinnest = (j, k, ze);
                     }
                 }
-                if !full {
-                    continue;
-                }
+            }
+        }
+        (thinnest, contact_area, cav_cells, fill)
+    }
+
+    /// The friction forces on the journal at pressures `p` (N): [in the film (the cavitated
+    /// cells' Couette shear by their fill), over the full film, of the asperities].
+    fn output_friction(&self, p: &[f64]) -> [f64; 3] {
+        let prob = &self.problem;
+        let g = prob.geometry;
+        let (nz, nc) = (self.nz, prob.grid.n_circ);
+        let da = self.cell_area_m2();
+        let u_surf = prob.speed_rad_s * g.radius_m;
+        let mut f_full = 0.0;
+        let mut f_film = 0.0;
+        let mut f_asp = 0.0;
+        let (mut cf_h, mut cf) = (f64::NAN, super::coefficients::Coeffs::default());
+        for j in 0..nc {
+            let jp = (j + 1) % nc;
+            let jm = (j + nc - 1) % nc;
+            for k in 0..nz {
+                let c = j * nz + k;
+                let h = self.h_cell[c];
+                let theta = if self.u[c] < 0.0 {
+                    1.0 + KAPPA * self.u[c]
+                } else {
+                    1.0
+                };
+                let pa = if self.asperity_zero {
+                    0.0
+                } else {
+                    self.asperity[c].p0
+                };
                 // Shear stress on the journal (paper eq. 24). The table's lookup once per gap
                 // (an aligned journal's column of cells shares one).
                 if h.to_bits() != cf_h.to_bits() {
@@ -2349,28 +2452,13 @@ impl FilmSolver {
                 f_asp += prob.contact.mu_boundary * pa * da;
             }
         }
-        let thinnest = self.refine_minimum_in_z(st, thinnest);
-        (sol.h_min_m, sol.h_min_theta_rad) = self.refine_minimum_in_theta(st, thinnest);
-        sol.h_min_z_m = thinnest.2;
-        sol.force_n = [
-            sol.hydro_force_n[0] + sol.asperity_force_n[0],
-            sol.hydro_force_n[1] + sol.asperity_force_n[1],
-        ];
-        if self.mirror_face {
-            // z is odd and the pressures even about the mid-plane: the moments vanish.
-            sol.moment_nm = [0.0, 0.0];
-        }
-        sol.hydraulic_torque_nm = f_film * g.radius_m;
-        sol.hydraulic_torque_full_film_nm = f_full * g.radius_m;
-        sol.asperity_torque_nm = f_asp * g.radius_m;
-        sol.hydraulic_power_w = sol.hydraulic_torque_nm * omega;
-        sol.asperity_power_w = sol.asperity_torque_nm * omega;
-        sol.contact_ratio = contact_area / n as f64;
-        sol.cavitated_fraction = cav_cells as f64 / n as f64;
-        if !full {
-            return Ok(sol);
-        }
-        // Flows (dimensionless fluxes × q_ref).
+        [f_film, f_full, f_asp]
+    }
+
+    /// The film's flows (dimensionless fluxes): [out at both edges, net out of the supply
+    /// cells, into the film from the supply].
+    fn output_flows(&self) -> [f64; 3] {
+        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
         let pp = |x: f64| x.max(0.0);
         let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
         let u = &self.u;
@@ -2414,18 +2502,7 @@ impl FilmSolver {
                 }
             }
         }
-        // On the mirror half every flow has its mirror image (the closed mid-plane face
-        // carries none): count it twice.
-        let q_scale = self.q_ref * self.multiplicity() as f64;
-        sol.edge_flow_m3_s = edge * q_scale;
-        sol.supply_flow_m3_s = supply_net * q_scale;
-        sol.feed_inflow_m3_s = feed_in * q_scale;
-        if self.settings.keep_fields {
-            sol.pressure_pa = self.to_full_layout(&p);
-            sol.fill = self.to_full_layout(&fill);
-            sol.film_m = self.to_full_layout(&self.h_cell);
-        }
-        Ok(sol)
+        [edge, supply_net, feed_in]
     }
 
     /// Force/moment sensitivities from the factorization at the converged cavitation set:
@@ -2739,6 +2816,20 @@ impl FilmSolver {
     /// Reference pressure of the dimensionless scaling, Pa (6 η₀ ω_ref (R/c)²).
     pub fn reference_pressure_pa(&self) -> f64 {
         self.p_ref
+    }
+}
+
+/// Runs `a` and `b` on the two cores of the current rayon pool when called from one of its
+/// workers and the pool has a second thread, else one after the other (a join from outside
+/// the pool would block on it). Either way each computes exactly what it computes alone.
+fn beside<RA: Send, RB: Send>(
+    a: impl FnOnce() -> RA + Send,
+    b: impl FnOnce() -> RB + Send,
+) -> (RA, RB) {
+    if rayon::current_thread_index().is_some() && rayon::current_num_threads() >= 2 {
+        rayon::join(a, b)
+    } else {
+        (a(), b())
     }
 }
 

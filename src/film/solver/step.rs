@@ -156,10 +156,31 @@ impl FilmSolver {
         // Merit max(film, force residual) of the last iterations, and the damping of the update.
         let mut merit: Vec<f64> = Vec::with_capacity(settings.max_iterations + 1);
         let mut damping = 1.0_f64;
+        // On a rigid shell the residual, the load and the Jacobian only read the film: the
+        // Jacobian is filled on the pool's second core beside the residual (in a spare
+        // buffer, used when the iteration goes on).
+        let ahead = self.compliance.is_none();
         loop {
-            let (rmax, scale) = self.residual();
+            let (rmax, scale, load) = if ahead {
+                let mut res = std::mem::take(&mut self.res);
+                let mut v = std::mem::take(&mut self.values_ahead);
+                v.resize(self.values.len(), 0.0);
+                let this = &*self;
+                let (r, load) = super::beside(
+                    || this.residual_into(&mut res),
+                    || {
+                        this.fill_rigid_jacobian_into(&mut v);
+                        this.total_load()
+                    },
+                );
+                self.res = res;
+                self.values_ahead = v;
+                (r.0, r.1, load)
+            } else {
+                let (rmax, scale) = self.residual();
+                (rmax, scale, self.total_load())
+            };
             let rel = rmax / scale;
-            let load = self.total_load();
             let f = [load[0], load[1]];
             let fi = inertia.map_or([0.0, 0.0], |m| m.force([s.ex_m, s.ey_m]));
             let g = [f[0] + fi[0] - w[0], f[1] + fi[1] - w[1]];
@@ -190,7 +211,11 @@ impl FilmSolver {
             };
             merit.push(m);
             it += 1;
-            self.fill_jacobian();
+            if ahead {
+                std::mem::swap(&mut self.values, &mut self.values_ahead);
+            } else {
+                self.fill_jacobian();
+            }
             // a = −J⁻¹R to the inexact-Newton tolerance.
             for cell in 0..n {
                 self.rhs[cell] = -self.res[cell];
