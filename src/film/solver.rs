@@ -1392,7 +1392,7 @@ impl FilmSolver {
 
     /// Film thickness coefficients for the journal state (dimensionless, see module docs).
     fn update_geometry(&mut self, st: &JournalState) -> Result<(), FilmError> {
-        let _t = Trace::new("geometry", self.h_cell.len());
+        let _t = Trace::new("geometry", self.u.len());
         let g = self.problem.geometry;
         let (nz, nc) = (self.nz, self.problem.grid.n_circ);
         let sigma = self.surface.sigma_m();

@@ -276,32 +276,15 @@ impl FilmSolver {
             };
             let (tx, ty) = (nx * scale_s, ny * scale_s);
             let (dx, dy) = (tx - s.ex_m, ty - s.ey_m);
+            let mut flips = 0;
+            for cell in 0..n {
+                let old = self.u[cell];
+                self.u[cell] += damping * du[cell] + du[n + cell] * dx + du[2 * n + cell] * dy;
+                flips += usize::from((old >= 0.0) != (self.u[cell] >= 0.0));
+            }
             s.ex_m = tx;
             s.ey_m = ty;
-            let update = |u: &mut [f64]| {
-                let mut flips = 0;
-                for (cell, x) in u.iter_mut().enumerate() {
-                    let old = *x;
-                    *x += damping * du[cell] + du[n + cell] * dx + du[2 * n + cell] * dy;
-                    flips += usize::from((old >= 0.0) != (*x >= 0.0));
-                }
-                flips
-            };
-            // The film's update and the gap at the new state on the pool's two cores, unless
-            // the gap depends on the film (an elastic shell's own pressure).
-            let flips = if self.compliance.is_none() {
-                let mut u = std::mem::take(&mut self.u);
-                let this = &mut *self;
-                let (flips, geometry) =
-                    super::beside(|| update(&mut u), || this.update_geometry(&s));
-                self.u = u;
-                geometry?;
-                flips
-            } else {
-                let flips = update(&mut self.u);
-                self.update_geometry(&s)?;
-                flips
-            };
+            self.update_geometry(&s)?;
             self.relax_after_update(flips);
         }
     }
