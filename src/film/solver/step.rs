@@ -157,8 +157,11 @@ impl FilmSolver {
         let mut merit: Vec<f64> = Vec::with_capacity(settings.max_iterations + 1);
         let mut damping = 1.0_f64;
         // On a rigid shell the residual, the load and the Jacobian only read the film: the
-        // Jacobian is filled on the pool's second core beside the residual (in a spare
-        // buffer, used when the iteration goes on).
+        // Jacobian is filled on the pool's second core beside the residual and the load (in a
+        // spare buffer, used when the iteration goes on). That way round because the helper
+        // core reads the film from the other's cache: the Jacobian beside the residual alone
+        // took this phase 94 ms over issue 3's cycle, the residual beside the Jacobian and the
+        // load 90 ms, this 80 ms, all in turn 120 ms (phase timers, BENCHMARKS.md session 29).
         let ahead = self.compliance.is_none();
         loop {
             let (rmax, scale, load) = if ahead {
@@ -166,12 +169,9 @@ impl FilmSolver {
                 let mut v = std::mem::take(&mut self.values_ahead);
                 v.resize(self.values.len(), 0.0);
                 let this = &*self;
-                let (r, load) = super::beside(
-                    || this.residual_into(&mut res),
-                    || {
-                        this.fill_rigid_jacobian_into(&mut v);
-                        this.total_load()
-                    },
+                let ((r, load), ()) = super::beside(
+                    || (this.residual_into(&mut res), this.total_load()),
+                    || this.fill_rigid_jacobian_into(&mut v),
                 );
                 self.res = res;
                 self.values_ahead = v;
