@@ -340,6 +340,11 @@ pub struct FilmSolver {
     /// The Jacobian a bordered step fills beside its residual, for the next iteration
     /// (swapped into `values` when the iteration goes on; see `bordered_iterations`).
     values_ahead: Vec<f64>,
+    /// Column (θ index) of every cell of the grid solved on: c / nz without the division.
+    cell_column: Vec<u32>,
+    /// The front relaxation's workspaces, kept between calls (all false / empty).
+    relax_queued: Vec<bool>,
+    relax_queue: std::collections::VecDeque<usize>,
     /// Expected gap h_T/c per cell and its derivative per metre (transient term).
     ht_cell: Vec<f64>,
     dht_cell: Vec<f64>,
@@ -848,6 +853,9 @@ impl FilmSolver {
             asperity: vec![CellAsperity::default(); n],
             asperity_zero: true,
             values_ahead: Vec::new(),
+            cell_column: (0..n).map(|c| (c / nz) as u32).collect(),
+            relax_queued: Vec::new(),
+            relax_queue: std::collections::VecDeque::new(),
             ht_cell: vec![0.0; n],
             dht_cell: vec![0.0; n],
             transient: None,

@@ -21,7 +21,6 @@
 //! relaxing cells inside a zone undoes the Newton update there (see [`FilmSolver::at_front`]).
 
 use super::{FilmSolver, JM, JP, KAPPA, KP, NONE};
-use std::collections::VecDeque;
 
 /// Cells relaxed after a Newton update: residual above this fraction of the residual scale.
 /// Tuned with [`AFTER_PREDICTOR`] on one bearing (24 × 240, synthetic diagram, 1° and 4°
@@ -83,10 +82,18 @@ impl FilmSolver {
             Some(tr) => (self.storage_coefficient(tr.dt_s), tr.a0()),
             None => (0.0, 0.0),
         };
-        let mut queued: Vec<bool> = (0..n)
-            .map(|c| !self.is_supply[c] && self.res[c].abs() > limit && self.at_front(c))
-            .collect();
-        let mut queue: VecDeque<usize> = (0..n).filter(|&c| queued[c]).collect();
+        // The workspaces of the last call (all false / empty), in one pass.
+        let mut queued = std::mem::take(&mut self.relax_queued);
+        queued.clear();
+        queued.resize(n, false);
+        let mut queue = std::mem::take(&mut self.relax_queue);
+        queue.clear();
+        for (c, q) in queued.iter_mut().enumerate() {
+            if !self.is_supply[c] && self.res[c].abs() > limit && self.at_front(c) {
+                *q = true;
+                queue.push_back(c);
+            }
+        }
         let pp = |x: f64| x.max(0.0);
         let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
         let terms = |s: &Self, c: usize| s.local_balance(c, beta * a0);
@@ -127,6 +134,8 @@ impl FilmSolver {
                 }
             }
         }
+        self.relax_queued = queued;
+        self.relax_queue = queue;
         flips
     }
 
@@ -152,7 +161,9 @@ impl FilmSolver {
         let pp = |x: f64| x.max(0.0);
         let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
         let nz = self.nz;
-        let (j, k) = (c / nz, c % nz);
+        // (A table lookup: the division was a fifth of the relaxation's time.)
+        let j = self.cell_column[c] as usize;
+        let k = c - j * nz;
         let [_, b, d, km, kp] = self.pattern.neighbours[c];
         let base = j * (nz + 1);
         let (tz_lo, tz_hi) = (self.t_z[base + k], self.t_z[base + k + 1]);
