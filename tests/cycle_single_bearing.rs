@@ -505,10 +505,15 @@ fn journal_inertia_adds_the_centripetal_force_of_a_synchronous_orbit() {
 
 #[test]
 fn a_cycle_on_a_pool_gives_the_same_numbers_as_on_one_thread() {
-    // On a worker of a two-thread pool the film writes its position derivatives on the other
-    // core while it factors (film/solver.rs, `factorize_beside_derivatives`); each side
-    // computes exactly what it computes alone, so the cycle must be the same to the bit.
-    let prob = bearing(groove(), Roughness::composite(0.5e-6));
+    // On a worker of a two-thread pool the film runs independent passes on both cores: its
+    // position derivatives beside each factorization (film/solver.rs,
+    // `factorize_beside_derivatives`), its next Jacobian beside its residual and its outputs'
+    // three parts (`beside`). Each side computes exactly what it computes alone, so the cycle
+    // must be the same to the bit. Two films: the isoviscous one, and a piezoviscous one whose
+    // journal runs into the asperities (σ 2 µm against a film of 3-4 µm: every output path,
+    // the contact terms included).
+    let mut rough = bearing(groove(), Roughness::composite(2.0e-6));
+    rough.viscosity.alpha_per_pa = 1.2e-8;
     let diagram = LoadDiagram::from_csv(
         &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("studies/load-diagrams/main-bearing-synthetic.csv"),
@@ -519,23 +524,36 @@ fn a_cycle_on_a_pool_gives_the_same_numbers_as_on_one_thread() {
         max_cycles: 1,
         ..Default::default()
     };
-    let run = || {
-        let mut s = FilmSolver::with_problem(prob.clone(), FilmSettings::default()).unwrap();
-        run_cycles(&mut s, &diagram, settings, |_| {}).unwrap()
-    };
-    let alone = run();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(2)
-        .build()
-        .unwrap();
-    let pooled = pool.install(run);
-    // (Debug prints every float to its shortest round-trip form: equal text, equal bits.)
-    assert_eq!(format!("{:?}", alone.steps), format!("{:?}", pooled.steps));
-    assert_eq!(
-        format!("{:?}", alone.summary),
-        format!("{:?}", pooled.summary).replace(
-            &format!("wall_s: {:?}", pooled.summary.wall_s),
-            &format!("wall_s: {:?}", alone.summary.wall_s)
-        )
-    );
+    for (prob, contact) in [
+        (bearing(groove(), Roughness::composite(0.5e-6)), false),
+        (rough, true),
+    ] {
+        let run = || {
+            let mut s = FilmSolver::with_problem(prob.clone(), FilmSettings::default()).unwrap();
+            run_cycles(&mut s, &diagram, settings, |_| {}).unwrap()
+        };
+        let alone = run();
+        if contact {
+            // Otherwise the comparison would not cover the contact terms.
+            let w = alone.summary.mean_asperity_power_w;
+            assert!(w > 0.0, "no asperity contact: {w}");
+        }
+        for threads in [2, 1] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let pooled = pool.install(run);
+            // (Debug prints every float to its shortest round-trip form: equal text, equal
+            // bits.)
+            assert_eq!(format!("{:?}", alone.steps), format!("{:?}", pooled.steps));
+            assert_eq!(
+                format!("{:?}", alone.summary),
+                format!("{:?}", pooled.summary).replace(
+                    &format!("wall_s: {:?}", pooled.summary.wall_s),
+                    &format!("wall_s: {:?}", alone.summary.wall_s)
+                )
+            );
+        }
+    }
 }
