@@ -2341,7 +2341,7 @@ impl FilmSolver {
         sol.edge_flow_m3_s = edge * q_scale;
         sol.supply_flow_m3_s = supply_net * q_scale;
         sol.feed_inflow_m3_s = feed_in * q_scale;
-        if self.settings.keep_fields {
+        if let Some(fill) = fill {
             sol.pressure_pa = self.to_full_layout(&p);
             sol.fill = self.to_full_layout(&fill);
             sol.film_m = self.to_full_layout(&self.h_cell);
@@ -2352,20 +2352,21 @@ impl FilmSolver {
     /// The outputs' loads and extremes at pressures `p`: film and asperity forces and moments,
     /// p_max, the largest asperity pressure into `sol`; returns the thinnest film's column,
     /// row and axial position among the cell centres and the edges, the cells' worth of film
-    /// area where asperities touch, the cavitated cells and the fill field.
+    /// area where asperities touch, the cavitated cells and, when the settings keep fields,
+    /// the fill field.
     fn output_loads(
         &self,
         st: &JournalState,
         p: &[f64],
         sol: &mut FilmSolution,
-    ) -> ((usize, usize, f64), f64, usize, Vec<f64>) {
+    ) -> ((usize, usize, f64), f64, usize, Option<Vec<f64>>) {
         let (nz, nc) = (self.nz, self.problem.grid.n_circ);
         let da = self.cell_area_m2();
         let sigma = self.surface.sigma_m();
         let mut contact_area = 0.0;
         let mut thinnest = (0, 0, 0.0);
         let mut cav_cells = 0usize;
-        let mut fill = vec![1.0; nz * nc];
+        let mut fill = self.settings.keep_fields.then(|| vec![1.0; nz * nc]);
         for j in 0..nc {
             let (cc, sc) = (self.cos_c[j], self.sin_c[j]);
             for k in 0..nz {
@@ -2377,7 +2378,9 @@ impl FilmSolver {
                 } else {
                     1.0
                 };
-                fill[c] = theta;
+                if let Some(f) = fill.as_mut() {
+                    f[c] = theta;
+                }
                 if theta < 1.0 {
                     cav_cells += 1;
                 }

@@ -374,8 +374,6 @@ impl FilmViscosity {
         };
         ReducedPressureMap {
             viscosity: *self,
-            alpha_per_pa: a,
-            limit_pa: pc,
             q_limit_pa: qc,
             cap,
         }
@@ -392,12 +390,8 @@ impl FilmViscosity {
 /// ([`FilmViscosity::reduced_map`]). The same numbers as the viscosity's own methods.
 #[derive(Clone, Copy, Debug)]
 pub struct ReducedPressureMap {
-    /// The viscosity, for α ≤ 0 (the pressure is q).
+    /// The viscosity (α and the Barus limit).
     viscosity: FilmViscosity,
-    /// Barus coefficient α, 1/Pa.
-    alpha_per_pa: f64,
-    /// Barus limit, Pa.
-    limit_pa: f64,
     /// Reduced pressure at the limit, (1 − e^(−α·limit))/α, Pa (∞ for the pure law or α ≤ 0).
     q_limit_pa: f64,
     /// η/η(0) at and above the limit, e^(α·limit) (unused for α ≤ 0).
@@ -408,7 +402,7 @@ impl ReducedPressureMap {
     /// Pressure of reduced pressure `q_pa`, Pa ([`FilmViscosity::pressure_of_reduced`]).
     #[inline]
     pub fn pressure(&self, q_pa: f64) -> f64 {
-        let a = self.alpha_per_pa;
+        let a = self.viscosity.alpha_per_pa;
         // A cavitated or unloaded cell: −ln(1 − α·0)/α is this zero, sign and all.
         if a <= 0.0 || q_pa == 0.0 {
             return q_pa;
@@ -416,7 +410,7 @@ impl ReducedPressureMap {
         if q_pa <= self.q_limit_pa {
             -(-a * q_pa).ln_1p() / a
         } else {
-            self.limit_pa + (q_pa - self.q_limit_pa) * self.cap
+            self.viscosity.barus_limit_pa + (q_pa - self.q_limit_pa) * self.cap
         }
     }
 
@@ -424,7 +418,7 @@ impl ReducedPressureMap {
     /// ([`FilmViscosity::pressure_factor_of_reduced`]).
     #[inline]
     pub fn factor(&self, q_pa: f64) -> f64 {
-        let a = self.alpha_per_pa;
+        let a = self.viscosity.alpha_per_pa;
         if a <= 0.0 {
             return self.viscosity.pressure_factor(q_pa);
         }
