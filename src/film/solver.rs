@@ -345,6 +345,9 @@ pub struct FilmSolver {
     /// The front relaxation's workspaces, kept between calls (all false / empty).
     relax_queued: Vec<bool>,
     relax_queue: std::collections::VecDeque<usize>,
+    /// The branches of every column of cells when a relaxation starts (bit k: row k
+    /// pressurised).
+    relax_side: Vec<u64>,
     /// Expected gap h_T/c per cell and its derivative per metre (transient term).
     ht_cell: Vec<f64>,
     dht_cell: Vec<f64>,
@@ -856,6 +859,7 @@ impl FilmSolver {
             cell_column: (0..n).map(|c| (c / nz) as u32).collect(),
             relax_queued: Vec::new(),
             relax_queue: std::collections::VecDeque::new(),
+            relax_side: Vec::new(),
             ht_cell: vec![0.0; n],
             dht_cell: vec![0.0; n],
             transient: None,
@@ -1586,12 +1590,7 @@ impl FilmSolver {
         // Column by column on slices (no index arithmetic or bounds checks per cell); every
         // cell receives the same terms in the same order as a cell-by-cell loop.
         for j in 0..nc {
-            let jp = if j + 1 == nc { 0 } else { j + 1 };
-            let (uc, ud) = (&u[j * nz..(j + 1) * nz], &u[jp * nz..(jp + 1) * nz]);
-            let (tt, aa) = (
-                &self.t_th[j * nz..(j + 1) * nz],
-                &self.a_th[j * nz..(j + 1) * nz],
-            );
+            let (jp, [uc, ud, tt, aa]) = self.theta_faces_of_column(j);
             let (rc, rd) = if jp > j {
                 let (lo, hi) = res.split_at_mut(jp * nz);
                 (&mut lo[j * nz..], &mut hi[..nz])
@@ -1648,6 +1647,95 @@ impl FilmSolver {
             }
         }
         (rmax.max(), lanes.max().max(f64::MIN_POSITIVE))
+    }
+
+    /// The θ-faces j + ½ of column of cells j: the next column's index, and the slices of
+    /// u on both sides, the Poiseuille conductances and the Couette terms.
+    #[inline(always)]
+    fn theta_faces_of_column(&self, j: usize) -> (usize, [&[f64]; 4]) {
+        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
+        let jp = if j + 1 == nc { 0 } else { j + 1 };
+        let (this, next) = (j * nz..(j + 1) * nz, jp * nz..(jp + 1) * nz);
+        let faces = [
+            &self.u[this.clone()],
+            &self.u[next],
+            &self.t_th[this.clone()],
+            &self.a_th[this],
+        ];
+        (jp, faces)
+    }
+
+    /// The residual scale of [`Self::residual_into`] alone (the same value: a largest element
+    /// does not depend on the order it is taken in), without the residual.
+    pub(super) fn residual_scale(&self) -> f64 {
+        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
+        let u = &self.u;
+        let mut lanes = MaxLanes::default();
+        let pp = |x: f64| x.max(0.0);
+        for j in 0..nc {
+            let (_, [uc, ud, tt, aa]) = self.theta_faces_of_column(j);
+            for k in 0..nz {
+                lanes.push(k, tt[k] * pp(uc[k]).max(pp(ud[k])) + aa[k]);
+            }
+        }
+        if let Some(tr) = &self.transient {
+            let beta = 2.0 * self.d_theta * self.d_zeta / (self.omega_ref * tr.dt_s);
+            for (c, &ht) in self.ht_cell[..u.len()].iter().enumerate() {
+                lanes.push(c, beta * ht);
+            }
+        }
+        lanes.max().max(f64::MIN_POSITIVE)
+    }
+
+    /// Cell c's entry of [`Self::residual_into`], to the bit: the same terms in the same
+    /// order (the θ-face upstream, then the cell's own, its axial faces, the storage term; in
+    /// the first column of cells the upstream face comes after the axial ones, as the column
+    /// loop reaches it last). For the few cells a front relaxation looks at, where a whole
+    /// residual pass cost a fifth of the relaxation (BENCHMARKS.md, session 29).
+    pub(super) fn cell_residual(&self, c: usize) -> f64 {
+        if self.is_supply[c] {
+            return 0.0;
+        }
+        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
+        let u = &self.u;
+        let pp = |x: f64| x.max(0.0);
+        let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
+        let j = self.cell_column[c] as usize;
+        let k = c - j * nz;
+        let jm = if j == 0 { nc - 1 } else { j - 1 };
+        let jp = if j + 1 == nc { 0 } else { j + 1 };
+        // The θ-flux out of cell (i, k) into (i + 1, k).
+        let theta_flux = |i: usize, next: usize| {
+            let (a, b) = (i * nz + k, next * nz + k);
+            self.t_th[a] * (pp(u[a]) - pp(u[b])) + self.a_th[a] * th(u[a])
+        };
+        let mut r = 0.0;
+        if j > 0 {
+            r -= theta_flux(jm, j);
+        }
+        r += theta_flux(j, jp);
+        let tz = &self.t_z[j * (nz + 1)..(j + 1) * (nz + 1)];
+        let uc = &u[j * nz..(j + 1) * nz];
+        if k == 0 {
+            r += tz[0] * pp(uc[0]);
+        }
+        if k == nz - 1 {
+            r += tz[nz] * pp(uc[nz - 1]);
+        }
+        if k >= 1 {
+            r -= tz[k] * (pp(uc[k - 1]) - pp(uc[k]));
+        }
+        if k + 1 < nz {
+            r += tz[k + 1] * (pp(uc[k]) - pp(uc[k + 1]));
+        }
+        if j == 0 {
+            r -= theta_flux(jm, j);
+        }
+        if let Some(tr) = &self.transient {
+            let beta = 2.0 * self.d_theta * self.d_zeta / (self.omega_ref * tr.dt_s);
+            r += beta * (tr.a0() * th(u[c]) * self.ht_cell[c] - tr.history(c));
+        }
+        r
     }
 
     /// Dimensionless coefficient of the storage term, 2·Δθ·Δζ/(ω_ref·Δt) (fluxes are scaled by

@@ -68,14 +68,15 @@ impl FilmSolver {
 
     /// Relaxes the front cells ([`Self::at_front`]) whose residual exceeds `threshold` of the
     /// residual scale, and the front cells next to them that the change pushes beyond it, at
-    /// most `budget` local solves; returns how many cells changed branch. Leaves `res` stale
-    /// (the caller recomputes it).
+    /// most `budget` local solves; returns how many cells changed branch. Leaves `res` as it
+    /// was, stale once a cell has moved (the caller recomputes it).
     pub(super) fn relax_fronts(&mut self, threshold: f64, budget: usize) -> usize {
         if self.compliance.is_some() || self.fe.is_some() {
             return 0;
         }
-        let (_, scale) = self.residual();
-        let limit = threshold * scale;
+        // The scale and the residuals of the front cells alone: the same values and so the
+        // same queue as a whole residual pass, for about a third of its cost.
+        let limit = threshold * self.residual_scale();
         let (nz, nc) = (self.nz, self.problem.grid.n_circ);
         let n = nz * nc;
         let (beta, a0) = match &self.transient {
@@ -88,12 +89,14 @@ impl FilmSolver {
         queued.resize(n, false);
         let mut queue = std::mem::take(&mut self.relax_queue);
         queue.clear();
-        for (c, q) in queued.iter_mut().enumerate() {
-            if !self.is_supply[c] && self.res[c].abs() > limit && self.at_front(c) {
-                *q = true;
+        let mut mask = std::mem::take(&mut self.relax_side);
+        self.for_front_cells(&mut mask, nz <= 64, |c| {
+            if !self.is_supply[c] && self.cell_residual(c).abs() > limit {
+                queued[c] = true;
                 queue.push_back(c);
             }
-        }
+        });
+        self.relax_side = mask;
         let pp = |x: f64| x.max(0.0);
         let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
         let terms = |s: &Self, c: usize| s.local_balance(c, beta * a0);
@@ -137,6 +140,38 @@ impl FilmSolver {
         self.relax_queued = queued;
         self.relax_queue = queue;
         flips
+    }
+
+    /// Calls `visit` with every front cell ([`Self::at_front`]) in the cells' order. With
+    /// `by_masks` (n_axial ≤ 64) a column of cells at a time, on masks of its cells' branches
+    /// in `mask` (bit k set: row k pressurised): a call of `at_front` per cell cost more than
+    /// the residual pass the relaxation no longer makes.
+    fn for_front_cells(&self, mask: &mut Vec<u64>, by_masks: bool, mut visit: impl FnMut(usize)) {
+        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
+        if !by_masks {
+            (0..nz * nc).filter(|&c| self.at_front(c)).for_each(visit);
+            return;
+        }
+        assert!(nz <= 64, "a column of {nz} cells in a 64-bit mask");
+        mask.clear();
+        mask.extend(self.u.chunks_exact(nz).map(|col| {
+            col.iter()
+                .enumerate()
+                .fold(0u64, |m, (k, &x)| m | (u64::from(x >= 0.0) << k))
+        }));
+        let rows = if nz == 64 { u64::MAX } else { (1u64 << nz) - 1 };
+        for j in 0..nc {
+            let at = |by: usize| mask[(j + by) % nc];
+            let s = mask[j];
+            // Across: the columns one and two either side; along: rows k ∓ 1.
+            let mut front = (s ^ at(nc - 1)) | (s ^ at(1)) | (s ^ at(nc - 2)) | (s ^ at(2));
+            front |= ((s ^ (s << 1)) & !1) | ((s ^ (s >> 1)) & (rows >> 1));
+            front &= rows;
+            while front != 0 {
+                visit(j * nz + front.trailing_zeros() as usize);
+                front &= front - 1;
+            }
+        }
     }
 
     /// True when a cell within two around the circumference or one across is on the other
@@ -190,6 +225,80 @@ impl FilmSolver {
 mod tests {
     use super::*;
     use crate::film::{FilmProblem, FilmSettings, Grid, JournalState};
+
+    /// The representative bearing on 8 × 64 (its mirror half, or the full grid) solved steady
+    /// at ε = (0.3, −0.6), and its clearance.
+    fn solved_film(mirror: bool) -> (FilmSolver, f64) {
+        let p = FilmProblem::representative_main_bearing(Grid {
+            n_axial: 8,
+            n_circ: 64,
+        });
+        let c = p.geometry.clearance_m;
+        let settings = FilmSettings {
+            mirror_symmetry: mirror,
+            ..FilmSettings::default()
+        };
+        let mut film = FilmSolver::with_problem(p, settings).unwrap();
+        film.solve(&JournalState::at(0.3 * c, -0.6 * c)).unwrap();
+        (film, c)
+    }
+
+    /// `cell_residual` and `residual_scale` are `residual`'s entry and scale to the bit, on
+    /// the mirror half and the full grid, in a steady solve, a backward-Euler step and BDF2
+    /// steps, at a state with fronts everywhere (the relaxation's queue depends on them).
+    #[test]
+    fn a_cell_residual_is_the_residual_pass_entry_to_the_bit() {
+        for mirror in [true, false] {
+            let (mut film, c) = solved_film(mirror);
+            // Mostly cavitated, and mostly pressurised (where a cell's sum has three or more
+            // non-zero terms, their order shows in the last bit).
+            let check = |film: &mut FilmSolver, what: &str| {
+                for offset in [-0.1, 0.2] {
+                    let kept = film.u.clone();
+                    for (i, u) in film.u.iter_mut().enumerate() {
+                        *u += 0.3 * ((i as f64) * 0.37).sin() + offset;
+                    }
+                    film.impose_supply();
+                    let (_, scale) = film.residual();
+                    assert_eq!(film.residual_scale().to_bits(), scale.to_bits(), "{what}");
+                    for cell in 0..film.u.len() {
+                        assert_eq!(
+                            film.cell_residual(cell).to_bits(),
+                            film.res[cell].to_bits(),
+                            "{what}, mirror {mirror}, offset {offset}, cell {cell}"
+                        );
+                    }
+                    film.u = kept;
+                }
+            };
+            check(&mut film, "steady");
+            film.begin_transient(2e-4).unwrap();
+            for (i, what) in ["backward Euler", "BDF2", "BDF2 again"].iter().enumerate() {
+                let e = 0.35 + 0.02 * i as f64;
+                film.solve(&JournalState::at(e * c, -0.62 * c)).unwrap();
+                check(&mut film, what);
+                film.accept_step();
+            }
+        }
+    }
+
+    /// The front cells by columns' masks are `at_front`'s, in the same order, on the mirror
+    /// half and the full grid of a state with fronts everywhere.
+    #[test]
+    fn the_front_cells_by_masks_are_at_front_s() {
+        for mirror in [true, false] {
+            let (mut film, _) = solved_film(mirror);
+            for (i, u) in film.u.iter_mut().enumerate() {
+                *u += 0.3 * ((i as f64) * 0.37).sin();
+            }
+            let (mut by_cell, mut by_masks) = (Vec::new(), Vec::new());
+            let mut mask = Vec::new();
+            film.for_front_cells(&mut mask, false, |c| by_cell.push(c));
+            film.for_front_cells(&mut mask, true, |c| by_masks.push(c));
+            assert!(by_cell.len() > 50 && by_cell.len() < film.u.len() - 50);
+            assert_eq!(by_cell, by_masks, "mirror {mirror}");
+        }
+    }
 
     /// The local balance is the residual: at an arbitrary mix of pressurised and cavitated
     /// cells in a transient step (storage and history included, mirror half grid), A·p + C·θ
