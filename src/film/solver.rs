@@ -2796,13 +2796,124 @@ impl FilmSolver {
             |j: usize, kf: usize, s: usize| dh(self.cos_c[j], self.sin_c[j], self.z_f[kf], s);
         let dh_cell =
             |j: usize, k: usize, s: usize| dh(self.cos_c[j], self.sin_c[j], self.z_c[k], s);
-        // The column count fixed where the steps use it (2 aligned, 4 tilted): the loop over
-        // the columns unrolls and each closure computes only its own derivative.
+        // The column counts the steps use (2 aligned, 4 tilted) a column of cells at a time.
         match ncols {
-            2 => self.derivative_rhs::<2>(rhs, first, ncols, dh_th, dh_z, dh_cell),
-            4 => self.derivative_rhs::<4>(rhs, first, ncols, dh_th, dh_z, dh_cell),
+            2 => self.state_derivative_columns::<2>(rhs, first),
+            4 => self.state_derivative_columns::<4>(rhs, first),
             _ => self.derivative_rhs::<0>(rhs, first, ncols, dh_th, dh_z, dh_cell),
         }
+    }
+
+    /// [`Self::state_derivative_into`] for the first `NC` state components, to the bit what
+    /// [`Self::derivative_rhs`] writes (each entry's terms in its order: the θ-face upstream,
+    /// the cell's own, its axial faces, the storage term; the first column's upstream face
+    /// last but for the storage term), a column of cells at a time: the general loop's index
+    /// arithmetic and scattered stores took about as long as a factorization's elimination
+    /// on the main job's small grids (perf, BENCHMARKS.md session 30).
+    fn state_derivative_columns<const NC: usize>(&self, rhs: &mut [f64], first: usize) {
+        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
+        let n = nz * nc;
+        let pp = |x: f64| x.max(0.0);
+        let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
+        // dh/ds at a point (cos, sin, z) for s = ex, ey, γx, γy.
+        let dh = |cs: f64, sn: f64, z: f64| -> [f64; NC] {
+            let all = [-cs, -sn, -z * cs, -z * sn];
+            std::array::from_fn(|s| all[s])
+        };
+        let storage = self.transient.as_ref().map(|tr| {
+            let beta = 2.0 * self.d_theta * self.d_zeta / (self.omega_ref * tr.dt_s);
+            beta * tr.a0()
+        });
+        let u = &self.u;
+        let out = &mut rhs[first * n..(first + NC) * n];
+        // The θ-faces' terms of the column before (after the loop: of the last column, which
+        // the first column's cells receive last), and the axial faces' of this one.
+        let mut before = vec![[0.0; NC]; nz];
+        let mut axial = vec![[0.0; NC]; nz + 1];
+        let mut face = vec![[0.0; NC]; nz];
+        for j in 0..nc {
+            let jp = if j + 1 == nc { 0 } else { j + 1 };
+            let (uc, ud) = (&u[j * nz..(j + 1) * nz], &u[jp * nz..(jp + 1) * nz]);
+            let (dtt, dat) = (
+                &self.dt_th[j * nz..(j + 1) * nz],
+                &self.da_th[j * nz..(j + 1) * nz],
+            );
+            let dtz = &self.dt_z[j * (nz + 1)..(j + 1) * (nz + 1)];
+            let (cf, sf, cc, sc) = (self.cos_f[j], self.sin_f[j], self.cos_c[j], self.sin_c[j]);
+            for k in 0..nz {
+                let dflux = dtt[k] * (pp(uc[k]) - pp(ud[k])) + dat[k] * th(uc[k]);
+                let g = dh(cf, sf, self.z_c[k]);
+                face[k] = std::array::from_fn(|s| dflux * g[s]);
+            }
+            for (kf, a) in axial.iter_mut().enumerate() {
+                let dflux = if kf == 0 {
+                    dtz[0] * pp(uc[0])
+                } else if kf == nz {
+                    dtz[nz] * pp(uc[nz - 1])
+                } else {
+                    dtz[kf] * (pp(uc[kf - 1]) - pp(uc[kf]))
+                };
+                let g = dh(cc, sc, self.z_f[kf]);
+                *a = std::array::from_fn(|s| dflux * g[s]);
+            }
+            for k in 0..nz {
+                let c = j * nz + k;
+                // The storage term's factor and the cell's dh/ds (last in every entry but the
+                // first column's, which receive the last column's θ-faces before it).
+                let (dm, g) = self.derivative_storage::<NC>(c, k, j, storage);
+                let feed = self.is_supply[c];
+                for s in 0..NC {
+                    let mut r = 0.0;
+                    if j > 0 {
+                        r += before[k][s];
+                    }
+                    r -= face[k][s];
+                    if k == 0 {
+                        r -= axial[0][s];
+                    } else {
+                        r += axial[k][s];
+                    }
+                    r -= axial[k + 1][s];
+                    if j > 0 {
+                        if storage.is_some() {
+                            r -= dm * g[s];
+                        }
+                        if feed {
+                            r = 0.0;
+                        }
+                    }
+                    out[s * n + c] = r;
+                }
+            }
+            std::mem::swap(&mut before, &mut face);
+        }
+        for (k, last) in before.iter().enumerate() {
+            let (dm, g) = self.derivative_storage::<NC>(k, k, 0, storage);
+            for (s, v) in last.iter().enumerate() {
+                let mut r = out[s * n + k] + v;
+                if storage.is_some() {
+                    r -= dm * g[s];
+                }
+                out[s * n + k] = if self.is_supply[k] { 0.0 } else { r };
+            }
+        }
+    }
+
+    /// The storage term's factor of cell c (row k, column j) in [`Self::derivative_rhs`]
+    /// (zero outside a transient) and the cell's dh/ds.
+    #[inline(always)]
+    fn derivative_storage<const NC: usize>(
+        &self,
+        c: usize,
+        k: usize,
+        j: usize,
+        storage: Option<f64>,
+    ) -> (f64, [f64; NC]) {
+        let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
+        let dm = storage.map_or(0.0, |beta_a0| beta_a0 * th(self.u[c]) * self.dht_cell[c]);
+        let (cs, sn, z) = (self.cos_c[j], self.sin_c[j], self.z_c[k]);
+        let all = [-cs, -sn, -z * cs, -z * sn];
+        (dm, std::array::from_fn(|s| all[s]))
     }
 
     /// Writes −(∂R/∂h)·g for `ncols` gap fields g (m per cell, column-major in `g`) into
@@ -3007,6 +3118,77 @@ mod tests {
     use super::*;
     use crate::film::chart_problem;
     use crate::film::Grid;
+
+    /// The representative bearing on 8 × 64 (its mirror half, or the full grid) solved steady
+    /// at ε = (0.3, −0.6), and its clearance.
+    pub(crate) fn solved_film(mirror: bool) -> (FilmSolver, f64) {
+        let p = FilmProblem::representative_main_bearing(Grid {
+            n_axial: 8,
+            n_circ: 64,
+        });
+        let c = p.geometry.clearance_m;
+        let settings = FilmSettings {
+            mirror_symmetry: mirror,
+            ..FilmSettings::default()
+        };
+        let mut film = FilmSolver::with_problem(p, settings).unwrap();
+        film.solve(&JournalState::at(0.3 * c, -0.6 * c)).unwrap();
+        (film, c)
+    }
+
+    /// The position derivatives by columns of cells are the general loop's to the bit, for
+    /// two and four state components, on the mirror half and the full grid, steady and in
+    /// backward-Euler and BDF2 steps, at states with fronts everywhere and a tilted gap.
+    #[test]
+    fn state_derivatives_by_columns_are_the_general_loop_s_to_the_bit() {
+        for mirror in [true, false] {
+            let (mut film, c) = solved_film(mirror);
+            let check = |film: &mut FilmSolver, what: &str| {
+                let n = film.u.len();
+                let kept = film.u.clone();
+                for offset in [-0.1, 0.2] {
+                    for (i, u) in film.u.iter_mut().enumerate() {
+                        *u = kept[i] + 0.3 * ((i as f64) * 0.37).sin() + offset;
+                    }
+                    for ncols in [2, 4] {
+                        let (mut fast, mut general) = (vec![7.0; 6 * n], vec![7.0; 6 * n]);
+                        film.state_derivative_into(&mut fast, 1, ncols);
+                        let dh =
+                            |cs: f64, sn: f64, z: f64, s: usize| [-cs, -sn, -z * cs, -z * sn][s];
+                        film.derivative_rhs::<0>(
+                            &mut general,
+                            1,
+                            ncols,
+                            |j, k, s| dh(film.cos_f[j], film.sin_f[j], film.z_c[k], s),
+                            |j, kf, s| dh(film.cos_c[j], film.sin_c[j], film.z_f[kf], s),
+                            |j, k, s| dh(film.cos_c[j], film.sin_c[j], film.z_c[k], s),
+                        );
+                        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                        assert_eq!(
+                            bits(&fast),
+                            bits(&general),
+                            "{what}, mirror {mirror}, {ncols}"
+                        );
+                    }
+                }
+                film.u = kept;
+            };
+            check(&mut film, "steady");
+            film.begin_transient(2e-4).unwrap();
+            for (i, what) in ["backward Euler", "BDF2"].iter().enumerate() {
+                let e = 0.35 + 0.02 * i as f64;
+                film.solve(&JournalState::at(e * c, -0.62 * c)).unwrap();
+                check(&mut film, what);
+                film.accept_step();
+            }
+            if !mirror {
+                let mut tilted = JournalState::at(0.35 * c, -0.6 * c);
+                tilted.tilt_x = 0.2 * c / film.problem.geometry.length_m;
+                film.solve(&tilted).unwrap();
+                check(&mut film, "tilted");
+            }
+        }
+    }
 
     /// The stale-LU Krylov path must give the direct solution when the LU is fresh (one
     /// BiCGSTAB iteration, no new factorization). Guards the zero-initial-guess workaround.

@@ -223,25 +223,9 @@ impl FilmSolver {
 
 #[cfg(test)]
 mod tests {
+    use super::super::tests::solved_film;
     use super::*;
     use crate::film::{FilmProblem, FilmSettings, Grid, JournalState};
-
-    /// The representative bearing on 8 × 64 (its mirror half, or the full grid) solved steady
-    /// at ε = (0.3, −0.6), and its clearance.
-    fn solved_film(mirror: bool) -> (FilmSolver, f64) {
-        let p = FilmProblem::representative_main_bearing(Grid {
-            n_axial: 8,
-            n_circ: 64,
-        });
-        let c = p.geometry.clearance_m;
-        let settings = FilmSettings {
-            mirror_symmetry: mirror,
-            ..FilmSettings::default()
-        };
-        let mut film = FilmSolver::with_problem(p, settings).unwrap();
-        film.solve(&JournalState::at(0.3 * c, -0.6 * c)).unwrap();
-        (film, c)
-    }
 
     /// `cell_residual` and `residual_scale` are `residual`'s entry and scale to the bit, on
     /// the mirror half and the full grid, in a steady solve, a backward-Euler step and BDF2
