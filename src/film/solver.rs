@@ -1769,9 +1769,8 @@ impl FilmSolver {
         let (nz, nc) = (self.nz, self.problem.grid.n_circ);
         let storage = self.jacobian_storage();
         let p = &self.pattern;
-        // Every slot belongs to one column (cell): zeroing them all first is zeroing each
-        // column's before it is written.
-        v.fill(0.0);
+        // Every slot belongs to one column (cell) and each column writes all of its slots,
+        // zeros included (a zeroing pass first was a fifth of this fill's time).
         let (u, is_supply) = (&self.u[..], &self.is_supply[..]);
         let (t_th, t_z, a_th, ht) = (
             &self.t_th[..],
@@ -1784,8 +1783,17 @@ impl FilmSolver {
             for k in 0..nz {
                 let c = j * nz + k;
                 let (nb, slots) = (&p.neighbours[c], &p.slots[c]);
+                let (km, kp) = (nb[KM] != NONE, nb[KP] != NONE);
                 if is_supply[c] {
                     v[slots[SELF]] = 1.0;
+                    v[slots[JM]] = 0.0;
+                    v[slots[JP]] = 0.0;
+                    if km {
+                        v[slots[KM]] = 0.0;
+                    }
+                    if kp {
+                        v[slots[KP]] = 0.0;
+                    }
                     continue;
                 }
                 if u[c] >= 0.0 {
@@ -1797,8 +1805,8 @@ impl FilmSolver {
                     v[slots[SELF]] = t_jp + t_jm + t_km + t_kp;
                     for (d, t) in [(JM, t_jm), (JP, t_jp), (KM, t_km), (KP, t_kp)] {
                         let r = nb[d];
-                        if r != NONE && !is_supply[r] {
-                            v[slots[d]] = -t;
+                        if r != NONE {
+                            v[slots[d]] = if is_supply[r] { 0.0 } else { -t };
                         }
                     }
                 } else {
@@ -1806,8 +1814,13 @@ impl FilmSolver {
                     let a = KAPPA * a_th[c];
                     v[slots[SELF]] = a + storage * KAPPA * ht[c];
                     // (`storage` includes the leading BDF coefficient.)
-                    if !is_supply[nb[JP]] {
-                        v[slots[JP]] = -a;
+                    v[slots[JP]] = if is_supply[nb[JP]] { 0.0 } else { -a };
+                    v[slots[JM]] = 0.0;
+                    if km {
+                        v[slots[KM]] = 0.0;
+                    }
+                    if kp {
+                        v[slots[KP]] = 0.0;
                     }
                 }
             }
