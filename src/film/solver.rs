@@ -1933,6 +1933,10 @@ impl FilmSolver {
         let mut lu = std::mem::replace(&mut self.lu, NumericLu::new());
         let mut mem = std::mem::replace(&mut self.mem, MemBuffer::new(StackReq::EMPTY));
         let mut counts = self.lu_counts;
+        // The record of what is factored is written on the helper too (a copy of the 5·n
+        // values was a twentieth of the calling core's time, BENCHMARKS.md session 30).
+        let mut lu_values = std::mem::take(&mut self.lu_values);
+        let mut lu_branch = std::mem::take(&mut self.lu_branch);
         let this = &*self;
         let (factored, ()) = rayon::join(
             || {
@@ -1946,29 +1950,56 @@ impl FilmSolver {
                     &mut counts,
                 )
             },
-            || this.state_derivative_into(&mut rhs, first, ncols),
+            || {
+                this.state_derivative_into(&mut rhs, first, ncols);
+                this.record_factored(&mut lu_values, &mut lu_branch);
+            },
         );
         self.rhs = rhs;
         self.band = band;
         self.lu = lu;
         self.mem = mem;
         self.lu_counts = counts;
-        self.lu_is_band = factored?;
-        self.factored();
+        self.lu_values = lu_values;
+        self.lu_branch = lu_branch;
+        match factored {
+            Ok(is_band) => self.lu_is_band = is_band,
+            Err(e) => {
+                // The record already names these values: no factors may be taken for them.
+                self.lu_ready = false;
+                return Err(e);
+            }
+        }
+        self.factored_recorded();
         Ok(())
     }
 
     /// The bookkeeping of a fresh factorization of the current values.
     fn factored(&mut self) {
+        let mut lu_values = std::mem::take(&mut self.lu_values);
+        let mut lu_branch = std::mem::take(&mut self.lu_branch);
+        self.record_factored(&mut lu_values, &mut lu_branch);
+        self.lu_values = lu_values;
+        self.lu_branch = lu_branch;
+        self.factored_recorded();
+    }
+
+    /// What a factorization of the current values factored: the values and each cell's
+    /// branch.
+    fn record_factored(&self, lu_values: &mut [f64], lu_branch: &mut [bool]) {
+        lu_values.copy_from_slice(&self.values);
+        for (b, &u) in lu_branch.iter_mut().zip(&self.u) {
+            *b = u >= 0.0;
+        }
+    }
+
+    /// [`Self::factored`] once [`Self::record_factored`] is written.
+    fn factored_recorded(&mut self) {
         self.factorizations += 1;
         self.lu_ready = true;
-        self.lu_values.copy_from_slice(&self.values);
         self.krylov_estimate = 1.0;
         // Counted on the full grid, so the mirror half takes the same decisions.
         self.flip_limit = MAX_FLIPS_FOR_REUSE.max(self.problem.grid.cells() / 40);
-        for (b, &u) in self.lu_branch.iter_mut().zip(&self.u) {
-            *b = u >= 0.0;
-        }
     }
 
     /// Solves J·x = rhs (first `ncols` columns of `self.rhs`, result in place) with the current

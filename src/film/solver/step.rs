@@ -150,7 +150,9 @@ impl FilmSolver {
         }
         self.start_iterate(&s)?;
         self.relax_after_predictor();
-        let mut du = vec![0.0; 3 * n];
+        // [a, B] of the last iteration, as the right-hand sides' buffer it was solved in
+        // (swapped with it, not copied).
+        let mut du = vec![0.0; self.rhs.len()];
         let mut k_film = [[0.0; 2]; 2];
         let mut it = 0;
         // Merit max(film, force residual) of the last iterations, and the damping of the update.
@@ -222,14 +224,14 @@ impl FilmSolver {
             }
             let lin_tol = (0.1 * settings.film_tolerance / rel.max(1e-300)).clamp(1e-10, 1e-2);
             if self.solve_with_derivatives_beside(2)? {
-                du.copy_from_slice(&self.rhs[..3 * n]);
+                std::mem::swap(&mut du, &mut self.rhs);
             } else {
                 self.linear_solve(1, SolveAccuracy::Relative(lin_tol))?;
                 du[..n].copy_from_slice(&self.rhs[..n]);
                 // B = −J⁻¹R_s from the current LU (exact if just factored, else a chord step).
                 self.state_derivative_rhs(0, 2);
                 self.linear_solve(2, SolveAccuracy::Stale)?;
-                du[n..].copy_from_slice(&self.rhs[..2 * n]);
+                du[n..3 * n].copy_from_slice(&self.rhs[..2 * n]);
             }
             // Condensed force balance.
             let (f_a, k4) = self.load_linearization::<2>(&du);
