@@ -234,7 +234,7 @@ impl FilmSolver {
                 du[n..3 * n].copy_from_slice(&self.rhs[..2 * n]);
             }
             // Condensed force balance.
-            let (f_a, k4) = self.load_linearization::<2>(&du);
+            let (f_a, k4) = self.load_linearization::<2, 2>(&du);
             let k = [[k4[0][0], k4[0][1]], [k4[1][0], k4[1][1]]];
             k_film = k;
             let rhs = [w[0] - fi[0] - f[0] - f_a[0], w[1] - fi[1] - f[1] - f_a[1]];
@@ -341,8 +341,12 @@ impl FilmSolver {
     /// stiffness K_s + F_u·B of the first `NC` state columns (1..=NC of `du`: e_x, e_y,
     /// γ_x, γ_y), from the current branch of every cell; rows as [`Self::total_load`].
     /// `NC` is fixed at compile time (0, 2 or 4 at the call sites), so that the loops over the
-    /// columns unroll.
-    fn load_linearization<const NC: usize>(&self, du: &[f64]) -> ([f64; 4], [[f64; 4]; 4]) {
+    /// columns unroll. Only the first `NR` rows are formed (2: the forces of an aligned step,
+    /// which has no use for the moments; 4: all), the rest are zero.
+    fn load_linearization<const NC: usize, const NR: usize>(
+        &self,
+        du: &[f64],
+    ) -> ([f64; 4], [[f64; 4]; 4]) {
         let ncols = NC;
         let (nz, nc) = (self.nz, self.problem.grid.n_circ);
         let n = nz * nc;
@@ -374,7 +378,7 @@ impl FilmSolver {
                     *x = dp_du * du[(1 + b) * n + cell];
                 }
                 let da_p = dp_du * du[cell];
-                for a in 0..4 {
+                for a in 0..NR {
                     fa[a] += da_p * dir[a];
                     for b in 0..ncols {
                         k[a][b] += dp[b] * dir[a];
@@ -397,7 +401,7 @@ impl FilmSolver {
             }
         }
         let k_asp = k_asp.matrix();
-        for (row, asp) in k.iter_mut().zip(k_asp) {
+        for (row, asp) in k.iter_mut().zip(k_asp).take(NR) {
             for (x, a) in row.iter_mut().zip(asp).take(ncols) {
                 *x += a;
             }
@@ -537,7 +541,7 @@ impl FilmSolver {
         let lin_tol = (0.1 * film_tolerance / rel.max(1e-300)).clamp(1e-10, 1e-2);
         self.linear_solve(1, SolveAccuracy::Relative(lin_tol))?;
         self.coupled_du[..n].copy_from_slice(&self.rhs[..n]);
-        let (load_change, _) = self.load_linearization::<0>(&self.coupled_du);
+        let (load_change, _) = self.load_linearization::<0, 4>(&self.coupled_du);
         lin.load_change = load_change;
         Ok(())
     }
@@ -564,7 +568,7 @@ impl FilmSolver {
             return self.coupled_step_responses();
         }
         self.coupled_du[..n].copy_from_slice(&self.rhs[..n]);
-        let (load_change, _) = self.load_linearization::<0>(&self.coupled_du);
+        let (load_change, _) = self.load_linearization::<0, 4>(&self.coupled_du);
         lin.load_change = load_change;
         Ok(self.keep_responses(n))
     }
@@ -589,7 +593,7 @@ impl FilmSolver {
         let n = self.u.len();
         self.coupled_du[n..].copy_from_slice(&self.rhs[offset..offset + 4 * n]);
         self.coupled_responses = true;
-        let (_, stiffness) = self.load_linearization::<4>(&self.coupled_du);
+        let (_, stiffness) = self.load_linearization::<4, 4>(&self.coupled_du);
         self.coupled_stiffness = Some(stiffness);
         stiffness
     }
