@@ -1456,6 +1456,13 @@ impl FilmSolver {
         let was_zero = self.asperity_zero;
         let mut all_zero = true;
         if st.tilt_x == 0.0 && st.tilt_y == 0.0 && delta.is_none() && !relief.is_active() {
+            // The axial faces' factors with the edges' doubling, once (the loop over a
+            // column's faces then has no branch).
+            let edge_factor: Vec<f64> = z_face_factor[..=nz]
+                .iter()
+                .enumerate()
+                .map(|(kf, &zf)| if kf == 0 || kf == nz { 2.0 } else { 1.0 } * zf)
+                .collect();
             for j in 0..nc {
                 let h = gap(cos_c[j], sin_c[j], 0.0);
                 let pa = CellAsperity::uniform(contact, h, sigma);
@@ -1478,17 +1485,16 @@ impl FilmSolver {
                 a_th[cells.clone()].fill(s_speed * d_zeta * hc);
                 dt_th[cells.clone()].fill(dkx * t_scale);
                 da_th[cells].fill(s_speed * d_zeta * dhc);
-                for (kf, &zf) in z_face_factor[..=nz].iter().enumerate() {
-                    let idx = j * (nz + 1) + kf;
-                    if kf == nz && mirror_face {
-                        t_z[idx] = 0.0;
-                        dt_z[idx] = 0.0;
-                        t_mid[j] = kz * z_ratio;
-                        continue;
-                    }
-                    let edge = if kf == 0 || kf == nz { 2.0 } else { 1.0 } * zf;
-                    t_z[idx] = edge * kz * z_ratio;
-                    dt_z[idx] = edge * dkz * z_ratio;
+                let faces = j * (nz + 1)..(j + 1) * (nz + 1);
+                let (tz, dtz) = (&mut t_z[faces.clone()], &mut dt_z[faces]);
+                for ((t, dt), &edge) in tz.iter_mut().zip(dtz.iter_mut()).zip(&edge_factor) {
+                    *t = edge * kz * z_ratio;
+                    *dt = edge * dkz * z_ratio;
+                }
+                if mirror_face {
+                    tz[nz] = 0.0;
+                    dtz[nz] = 0.0;
+                    t_mid[j] = kz * z_ratio;
                 }
             }
             self.h_cell_min = h_min;
