@@ -10,6 +10,8 @@
 
 use crate::oil::FilmViscosity;
 use crate::surface::SurfaceModel;
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, OnceLock, Weak};
 
 /// Conductances and Couette gap with their derivatives with respect to h (per metre).
 #[derive(Clone, Copy, Debug, Default)]
@@ -141,7 +143,46 @@ impl Basis {
     }
 }
 
+/// The tables in use, by their inputs written out (Debug prints every f64 in its shortest
+/// exact form, so equal keys are equal inputs): films with the same surfaces, clearance,
+/// surface speed and viscosity share one table.
+type TableCache = Mutex<HashMap<String, Weak<CoefficientTable>>>;
+
 impl CoefficientTable {
+    /// [`Self::new`], shared with every film alive that has the same inputs (the table is a
+    /// function of them alone, so a shared one is the same to the bit). Why: the main job's
+    /// seven bearings of one condition built seven equal tables of ~230 KB, whose lookups
+    /// then missed the cores' caches (the geometry update was 12 % of the job, a quarter of
+    /// it in the lookups' loads; BENCHMARKS.md session 30).
+    pub fn shared(
+        surface: SurfaceModel,
+        c: f64,
+        u_surf: f64,
+        viscosity: FilmViscosity,
+    ) -> Arc<Self> {
+        static TABLES: OnceLock<TableCache> = OnceLock::new();
+        let tables = TABLES.get_or_init(|| Mutex::new(HashMap::new()));
+        let key = format!("{surface:?}|{c:?}|{u_surf:?}|{viscosity:?}");
+        // (A poisoned lock only means another thread panicked while holding it: the map of
+        // weak references is still valid.)
+        let lock = || tables.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(t) = lock().get(&key).and_then(Weak::upgrade) {
+            return t;
+        }
+        // Built outside the lock: another thread may build the same one meanwhile, and
+        // either copy is the same table.
+        let built = Arc::new(Self::new(surface, c, u_surf, viscosity));
+        let mut map = lock();
+        map.retain(|_, t| t.strong_count() > 0);
+        match map.get(&key).and_then(Weak::upgrade) {
+            Some(t) => t,
+            None => {
+                map.insert(key, Arc::downgrade(&built));
+                built
+            }
+        }
+    }
+
     /// Builds the table for clearance `c` over gaps from −6σ to 3c (beyond, the exact model
     /// is evaluated directly).
     pub fn new(surface: SurfaceModel, c: f64, u_surf: f64, viscosity: FilmViscosity) -> Self {
@@ -427,6 +468,53 @@ mod tests {
     use super::*;
     use crate::oil::Cross;
     use crate::surface::Roughness;
+
+    /// Films with the same inputs share one table while one of them is alive; any other input
+    /// (here the clearance by one ulp, or the viscosity) gets its own, and so does a film
+    /// built after the last one sharing it was dropped.
+    #[test]
+    fn equal_inputs_share_one_table_and_others_do_not() {
+        let surf = SurfaceModel::new(&Roughness {
+            rq_journal_m: 0.21e-6,
+            rq_shell_m: 0.47e-6,
+            gamma: 1.0,
+        })
+        .unwrap();
+        let visc = FilmViscosity {
+            eta0_pas: 0.0071,
+            alpha_per_pa: 0.0,
+            cross: None,
+            barus_limit_pa: crate::oil::DEFAULT_BARUS_LIMIT_PA,
+        };
+        let c = 55e-6;
+        let a = CoefficientTable::shared(surf.clone(), c, 11.0, visc);
+        let b = CoefficientTable::shared(surf.clone(), c, 11.0, visc);
+        assert!(Arc::ptr_eq(&a, &b));
+        let near =
+            CoefficientTable::shared(surf.clone(), f64::from_bits(c.to_bits() + 1), 11.0, visc);
+        assert!(!Arc::ptr_eq(&a, &near));
+        let thicker = FilmViscosity {
+            eta0_pas: 0.0072,
+            ..visc
+        };
+        assert!(!Arc::ptr_eq(
+            &a,
+            &CoefficientTable::shared(surf.clone(), c, 11.0, thicker)
+        ));
+        // The shared table is the one built alone, to the bit.
+        let alone = CoefficientTable::new(surf.clone(), c, 11.0, visc);
+        for i in 0..200 {
+            let h = 0.3e-6 + i as f64 * 0.7e-6;
+            let (x, y) = (a.eval(h), alone.eval(h));
+            assert_eq!(
+                (x.kx.to_bits(), x.ht.to_bits()),
+                (y.kx.to_bits(), y.ht.to_bits())
+            );
+        }
+        let weak = Arc::downgrade(&a);
+        drop((a, b));
+        assert!(weak.upgrade().is_none());
+    }
 
     #[test]
     fn table_reproduces_the_exact_model() {

@@ -300,7 +300,7 @@ pub struct FilmSolver {
     mirror_face: bool,
     settings: FilmSettings,
     surface: SurfaceModel,
-    coefficients: CoefficientTable,
+    coefficients: std::sync::Arc<CoefficientTable>,
     /// Reduced dimensionless supply pressure per cell, `NaN` where the cell is not a feed.
     supply: Vec<f64>,
     is_supply: Vec<bool>,
@@ -824,7 +824,7 @@ impl FilmSolver {
         } else {
             Vec::new()
         };
-        let coefficients = CoefficientTable::new(
+        let coefficients = CoefficientTable::shared(
             surface.clone(),
             g.clearance_m,
             problem.speed_rad_s * g.radius_m,
