@@ -1622,7 +1622,7 @@ impl FilmSolver {
             }
         }
         if let Some(tr) = &self.transient {
-            let beta = 2.0 * self.d_theta * self.d_zeta / (self.omega_ref * tr.dt_s);
+            let beta = self.storage_coefficient(tr.dt_s);
             let a0 = tr.a0();
             let ht = &self.ht_cell[..res.len()];
             let m1 = &tr.mass_prev[..res.len()];
@@ -1685,7 +1685,7 @@ impl FilmSolver {
             }
         }
         if let Some(tr) = &self.transient {
-            let beta = 2.0 * self.d_theta * self.d_zeta / (self.omega_ref * tr.dt_s);
+            let beta = self.storage_coefficient(tr.dt_s);
             for (c, &ht) in self.ht_cell[..u.len()].iter().enumerate() {
                 lanes.push(c, beta * ht);
             }
@@ -1738,7 +1738,7 @@ impl FilmSolver {
             r -= theta_flux(jm, j);
         }
         if let Some(tr) = &self.transient {
-            let beta = 2.0 * self.d_theta * self.d_zeta / (self.omega_ref * tr.dt_s);
+            let beta = self.storage_coefficient(tr.dt_s);
             r += beta * (tr.a0() * th(u[c]) * self.ht_cell[c] - tr.history(c));
         }
         r
@@ -2865,13 +2865,9 @@ impl FilmSolver {
         let n = nz * nc;
         let pp = |x: f64| x.max(0.0);
         let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
-        // dh/ds at a point (cos, sin, z) for s = ex, ey, γx, γy.
-        let dh = |cs: f64, sn: f64, z: f64| -> [f64; NC] {
-            let all = [-cs, -sn, -z * cs, -z * sn];
-            std::array::from_fn(|s| all[s])
-        };
+        let dh = gap_derivative::<NC>;
         let storage = self.transient.as_ref().map(|tr| {
-            let beta = 2.0 * self.d_theta * self.d_zeta / (self.omega_ref * tr.dt_s);
+            let beta = self.storage_coefficient(tr.dt_s);
             beta * tr.a0()
         });
         let u = &self.u;
@@ -2961,9 +2957,10 @@ impl FilmSolver {
     ) -> (f64, [f64; NC]) {
         let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
         let dm = storage.map_or(0.0, |beta_a0| beta_a0 * th(self.u[c]) * self.dht_cell[c]);
-        let (cs, sn, z) = (self.cos_c[j], self.sin_c[j], self.z_c[k]);
-        let all = [-cs, -sn, -z * cs, -z * sn];
-        (dm, std::array::from_fn(|s| all[s]))
+        (
+            dm,
+            gap_derivative::<NC>(self.cos_c[j], self.sin_c[j], self.z_c[k]),
+        )
     }
 
     /// Writes −(∂R/∂h)·g for `ncols` gap fields g (m per cell, column-major in `g`) into
@@ -3053,7 +3050,7 @@ impl FilmSolver {
         }
         // Storage term: β·θ·h_T(h_c) depends on the gap of the cell.
         if let Some(tr) = &self.transient {
-            let beta = 2.0 * self.d_theta * self.d_zeta / (self.omega_ref * tr.dt_s);
+            let beta = self.storage_coefficient(tr.dt_s);
             for j in 0..nc {
                 for k in 0..nz {
                     let c = j * nz + k;
@@ -3111,6 +3108,14 @@ impl MaxLanes {
     fn max(&self) -> f64 {
         self.0.iter().fold(0.0, |a, &b| a.max(b))
     }
+}
+
+/// dh/ds of the rigid gap at a point (cos θ, sin θ, z) for the first `NC` of the journal
+/// state components s = e_x, e_y, γ_x, γ_y.
+#[inline(always)]
+fn gap_derivative<const NC: usize>(cs: f64, sn: f64, z: f64) -> [f64; NC] {
+    let all = [-cs, -sn, -z * cs, -z * sn];
+    std::array::from_fn(|s| all[s])
 }
 
 /// The old-level part of BDF2's discrete derivative (times Δt), 2·m_n − m_{n−1}/2, from the last
