@@ -15,6 +15,7 @@
 //! - [`endurance`]: endurance-cycle weighting over operating conditions.
 //! - [`optimize`]: generic optimizers (NSGA-II, SQP, Nelder–Mead), designs of experiments and
 //!   the resumable evaluation archive; it knows a simulation only through a trait.
+//! - [`parallel`]: keeping the thread pool's idle cores polling through a run of short forks.
 //!
 //! Everything inside the library is SI; engineering units appear only at the I/O boundary.
 #![warn(missing_docs)]
@@ -29,5 +30,6 @@ pub mod film;
 pub mod oil;
 pub mod optimize;
 pub mod output;
+pub mod parallel;
 pub mod study;
 pub mod surface;

@@ -265,42 +265,46 @@ pub fn run_cycles(
             allowed: "> 0 (the crank angle advances with the journal)",
         });
     }
-    let mut chain = if settings.coarse_start_cycles > 0 && settings.max_cycles >= 2 {
-        coarse_chain(solver)
-    } else {
-        Vec::new()
-    };
-    let warm = chain.pop().and_then(|mut coarse| {
-        let startup = CycleSettings {
-            max_cycles: settings.coarse_start_cycles,
-            coarse_start_cycles: 0,
-            ..settings
+    // The film forks short jobs onto the pool's second core several times per Newton
+    // iteration: keep that core polling for them through the run (see [`crate::parallel`]).
+    let mut result = crate::parallel::with_pool_at_hand(|| {
+        let mut chain = if settings.coarse_start_cycles > 0 && settings.max_cycles >= 2 {
+            coarse_chain(solver)
+        } else {
+            Vec::new()
         };
-        match march(&mut coarse, diagram, startup, None, |_| {}) {
-            Ok(m) => {
-                // Up the chain to the half grid, whose film the fine one starts from.
-                let dt = settings.step_deg.to_radians() / omega;
-                let mut film = coarse;
-                while let Some(mut finer) = chain.pop() {
-                    finer.begin_transient_from(&film, dt).ok()?;
-                    film = finer;
+        let warm = chain.pop().and_then(|mut coarse| {
+            let startup = CycleSettings {
+                max_cycles: settings.coarse_start_cycles,
+                coarse_start_cycles: 0,
+                ..settings
+            };
+            match march(&mut coarse, diagram, startup, None, |_| {}) {
+                Ok(m) => {
+                    // Up the chain to the half grid, whose film the fine one starts from.
+                    let dt = settings.step_deg.to_radians() / omega;
+                    let mut film = coarse;
+                    while let Some(mut finer) = chain.pop() {
+                        finer.begin_transient_from(&film, dt).ok()?;
+                        film = finer;
+                    }
+                    Some((film, m.end))
                 }
-                Some((film, m.end))
-            }
-            Err(e) => {
-                if crate::film::tracing() {
-                    eprintln!("start-up cycles on a coarser grid failed ({e}): cold start");
+                Err(e) => {
+                    if crate::film::tracing() {
+                        eprintln!("start-up cycles on a coarser grid failed ({e}): cold start");
+                    }
+                    None
                 }
-                None
             }
-        }
-    });
-    let warm = warm.as_ref().map(|(film, (state, previous))| Warm {
-        film,
-        state: *state,
-        previous: *previous,
-    });
-    let mut result = march(solver, diagram, settings, warm, progress)?.result;
+        });
+        let warm = warm.as_ref().map(|(film, (state, previous))| Warm {
+            film,
+            state: *state,
+            previous: *previous,
+        });
+        march(solver, diagram, settings, warm, progress).map(|m| m.result)
+    })?;
     result.summary.wall_s = start.elapsed().as_secs_f64();
     Ok(result)
 }
