@@ -82,6 +82,9 @@ pub struct BandLu {
     /// a time) instead of the sized ones.
     #[cfg(test)]
     general_kernel: bool,
+    /// Tests: no trivial runs ([`trivial_run`]): every pivot by the general path.
+    #[cfg(test)]
+    no_runs: bool,
     /// Border rows × band columns (nz × m, row-major): the lower factor's border.
     bottom: Vec<f64>,
     /// Reciprocal pivots of the band part.
@@ -236,6 +239,8 @@ impl BandLu {
                 shift,
                 edge_band: &self.edge_band,
                 edge_right: &self.edge_right,
+                #[cfg(test)]
+                no_runs: self.no_runs,
             },
             bottom: &mut self.bottom,
             inv_pivot: &mut self.inv_pivot,
@@ -573,6 +578,8 @@ struct Source<'a> {
     shift: usize,
     edge_band: &'a [f64],
     edge_right: &'a [f64],
+    #[cfg(test)]
+    no_runs: bool,
 }
 
 /// Band columns (and border rows) the windows hold, in spans of nz + 1 (the columns one pivot
@@ -614,12 +621,6 @@ fn load_column<const N: usize>(
             col.fill(0.0);
             row.fill(0.0);
         }
-        let n = m + nz;
-        let c0 = if c + src.shift >= n {
-            c + src.shift - n
-        } else {
-            c + src.shift
-        };
         // Every neighbour lies in the band at a fixed offset from the diagonal (the shift is
         // a whole number of columns of cells).
         let mut offset = [0usize; 5];
@@ -628,7 +629,7 @@ fn load_column<const N: usize>(
         offset[JP] = 2 * nz;
         offset[KM] = nz - 1;
         offset[KP] = nz + 1;
-        let (nb, sl) = (&src.pattern.neighbours[c0], &src.pattern.slots[c0]);
+        let (nb, sl) = column_source(c, src, m + nz);
         let mut cmax = 0.0f64;
         for d in 0..5 {
             if nb[d] == NONE {
@@ -715,7 +716,41 @@ fn eliminate<const N: usize>(p: Parts<'_>) -> Result<(), BandRefusal> {
     // pivot's row of U when two go together.
     let (mut urow, mut lcol, mut urow2) = (vec![0.0; nz], vec![0.0; nz], vec![0.0; nz]);
     let mut i = 0;
+    // Pivots from here on may have border entries (and pivots of the run below must not).
+    let border_from = right_first.min(bottom_first);
     while i < m {
+        // A run of upwind columns of cells (cavitated, or feed cells) followed by one more:
+        // pivots that neither change nor are changed by any other ([`trivial_run`]).
+        #[cfg(test)]
+        let runs = !source.no_runs;
+        #[cfg(not(test))]
+        let runs = true;
+        if N != 0 && runs && i % N == 0 {
+            let end = trivial_run::<N>(i, (m, border_from), &source);
+            if end > i {
+                #[cfg(test)]
+                tests::TRIVIAL_PIVOTS.with(|t| t.set(t.get() + end - i));
+                for (c, inv) in inv_pivot.iter_mut().enumerate().take(end).skip(i) {
+                    *inv = trivial_pivot::<N>(c, &source, (col_max, &mut *top), lower_t)?;
+                }
+                // The columns after the run, as the next pivot expects them (untouched by the
+                // run: its rows of U are zero).
+                i = end;
+                base = i;
+                for c in i..i + nz {
+                    load_column::<N>(
+                        c,
+                        c - base,
+                        (nz, m),
+                        &source,
+                        window,
+                        right_window,
+                        (col_max, top),
+                    );
+                }
+                continue;
+            }
+        }
         // Two interior pivots without border rows go in one pass over their columns
         // ([`interior_pair`]).
         let pair = N != 0 && i + 2 + nz <= m && i + 1 < right_first;
@@ -835,6 +870,101 @@ fn eliminate<const N: usize>(p: Parts<'_>) -> Result<(), BandRefusal> {
         i += 1;
     }
     Ok(())
+}
+
+/// Band column c's matrix entries: the ring's neighbours and slots of the cell it is.
+#[inline(always)]
+fn column_source<'s>(c: usize, src: &Source<'s>, n: usize) -> (&'s [usize; 5], &'s [usize; 5]) {
+    let c0 = if c + src.shift >= n {
+        c + src.shift - n
+    } else {
+        c + src.shift
+    };
+    (&src.pattern.neighbours[c0], &src.pattern.slots[c0])
+}
+
+/// Whether every band column of column of cells j is upwind (no matrix entry above its
+/// diagonal: none in the rows of the cells upstream in θ and axially, [`BandLu::upwind`]).
+#[inline(always)]
+fn column_of_cells_upwind<const N: usize>(j: usize, src: &Source<'_>, n: usize) -> bool {
+    (j * N..(j + 1) * N).all(|c| {
+        let (nb, sl) = column_source(c, src, n);
+        src.values[sl[JM]] == 0.0 && (nb[KM] == NONE || src.values[sl[KM]] == 0.0)
+    })
+}
+
+/// Where a run of trivial pivots from pivot i (the first of a column of cells) ends: i itself
+/// when there is none. Columns of cells J0..=J1 whose band columns are all upwind, followed by
+/// one more such column, are trivial: an upwind column is neither filled nor updated by any
+/// pivot (every earlier row of U is zero in it), and its row of U is zero when the columns of
+/// the cells after it (axially, and in θ: the next column of cells) are upwind too, so its
+/// pivot updates nothing either. Their factors are the matrix entries themselves: the pivot
+/// and its two multipliers (the axial and θ-neighbours downstream). Whole cavitated regions
+/// and feed grooves are such runs; their pivots took as long as pressurised ones by the
+/// general path's bookkeeping (`examples/band_lu_probe.rs`). Only interior columns of cells
+/// (not the first, not the last two), and only pivots before any with border entries.
+#[inline(always)]
+fn trivial_run<const N: usize>(
+    i: usize,
+    (m, border_from): (usize, usize),
+    src: &Source<'_>,
+) -> usize {
+    let n = m + N;
+    let j0 = i / N;
+    // The column after a run is at most the last but one.
+    let last = (m / N).saturating_sub(2);
+    if j0 == 0 || j0 + 1 > last {
+        return i;
+    }
+    let mut j = j0;
+    while j <= last && (j + 1) * N <= border_from && column_of_cells_upwind::<N>(j, src, n) {
+        j += 1;
+    }
+    // Columns j0..j − 1 are upwind: j0..j − 2 are the run, j − 1 follows it.
+    if j >= j0 + 2 {
+        (j - 1) * N
+    } else {
+        i
+    }
+}
+
+/// A pivot of a trivial run ([`trivial_run`]): its largest entry and first row as
+/// [`load_column`] finds them, the pivot checked as the general path checks it, its two
+/// multipliers into L's layout as for an upwind column ([`store_multipliers`]), and the
+/// pivot's inverse returned. The products are the general path's.
+#[inline(always)]
+fn trivial_pivot<const N: usize>(
+    c: usize,
+    src: &Source<'_>,
+    (col_max, top): (&mut [f64], &mut [usize]),
+    lower_t: &mut [f64],
+) -> Result<f64, BandRefusal> {
+    let dim = col_max.len();
+    let (nb, sl) = column_source(c, src, dim);
+    let mut cmax = 0.0f64;
+    for d in 0..5 {
+        if nb[d] != NONE {
+            cmax = cmax.max(src.values[sl[d]].abs());
+        }
+    }
+    col_max[c] = cmax;
+    top[c] = c;
+    let piv = src.values[sl[SELF]];
+    if piv.abs().partial_cmp(&(PIVOT_FLOOR * cmax)) != Some(std::cmp::Ordering::Greater) {
+        return Err(BandRefusal::SmallPivot(c));
+    }
+    let inv = 1.0 / piv;
+    // The entries below the diagonal: the axial neighbour downstream (row c + 1, absent at the
+    // far edge, where the general path multiplies a zero) and the θ-neighbour (row c + N).
+    let kp = if nb[KP] == NONE {
+        0.0
+    } else {
+        src.values[sl[KP]]
+    };
+    let lt = &mut lower_t[c * N..(c + 1) * N];
+    lt[0] = kp * inv;
+    lt[N - 1] = src.values[sl[JP]] * inv;
+    Ok(inv)
 }
 
 /// Pivot i's part in the border rows (`bottom`, n_axial rows of length m) and the border
@@ -1452,6 +1582,78 @@ mod tests {
                         "{nz}x{nc}, {cavitated:?}, groove {groove:?}: {k} solves differ"
                     );
                 }
+            }
+        }
+    }
+
+    thread_local! {
+        /// Pivots taken as trivial runs on this thread ([`trivial_run`]).
+        pub(super) static TRIVIAL_PIVOTS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+    }
+
+    #[test]
+    fn trivial_runs_give_the_general_paths_solves_to_the_bit() {
+        // The runs claim that their pivots' factors are the matrix entries and that they
+        // change no other pivot's. Their solves (one right-hand side and three) must be
+        // bit-identical to the same kernel's without them, on factors reused from another
+        // matrix (stale entries that a run does not write must not be read), and the runs
+        // must have been taken: cavitated sectors of several columns and feed grooves.
+        for (nz, nc) in [(12, 240), (24, 60), (8, 64), (6, 120), (4, 31)] {
+            let pattern = FilmPattern::new(Grid {
+                n_axial: nz,
+                n_circ: nc,
+            })
+            .unwrap();
+            let mut with = BandLu::default();
+            let mut without = BandLu {
+                no_runs: true,
+                ..BandLu::default()
+            };
+            let stale = film_like(&pattern, 5, 0..0, None);
+            with.factorize(&pattern, &stale).unwrap();
+            without.factorize(&pattern, &stale).unwrap();
+            for (cavitated, groove) in [
+                (nc / 2..nc - 1, Some(nc / 4)),
+                (nc / 3..2 * nc / 3, None),
+                (1..nc / 2, Some(nc / 2)),
+                (nc / 5..nc / 5 + 3, Some(nc - 1)),
+            ] {
+                let v = film_like(&pattern, (nz * 13 + nc) as u64, cavitated.clone(), groove);
+                let before = TRIVIAL_PIVOTS.with(|t| t.get());
+                with.factorize(&pattern, &v).unwrap();
+                let taken = TRIVIAL_PIVOTS.with(|t| t.get()) - before;
+                // (Without a groove the border's columns fill every row: no run applies.)
+                assert!(
+                    groove.is_none() || taken >= nz,
+                    "{nz}x{nc}, {cavitated:?}: no run taken"
+                );
+                without.factorize(&pattern, &v).unwrap();
+                assert_eq!(TRIVIAL_PIVOTS.with(|t| t.get()) - before, taken);
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&with.inv_pivot), bits(&without.inv_pivot));
+                let n = nz * nc;
+                let mut s = 17;
+                let b: Vec<f64> = (0..3 * n).map(|_| lcg(&mut s) - 0.5).collect();
+                for k in [1, 3] {
+                    let (mut x1, mut x2) = (b[..k * n].to_vec(), b[..k * n].to_vec());
+                    with.solve_many(&mut x1, k);
+                    without.solve_many(&mut x2, k);
+                    assert!(
+                        bits(&x1) == bits(&x2),
+                        "{nz}x{nc}, {cavitated:?}, groove {groove:?}: {k} solves differ"
+                    );
+                }
+                let r = residual(
+                    &pattern,
+                    &v,
+                    &{
+                        let mut x = b[..n].to_vec();
+                        with.solve_in_place(&mut x);
+                        x
+                    },
+                    &b[..n],
+                );
+                assert!(r < 1e-9, "{nz}x{nc}: residual {r:e}");
             }
         }
     }
