@@ -629,7 +629,13 @@ fn load_column<const N: usize>(
         offset[JP] = 2 * nz;
         offset[KM] = nz - 1;
         offset[KP] = nz + 1;
-        let (nb, sl) = column_source(c, src, m + nz);
+        let n = m + nz;
+        let c0 = if c + src.shift >= n {
+            c + src.shift - n
+        } else {
+            c + src.shift
+        };
+        let (nb, sl) = (&src.pattern.neighbours[c0], &src.pattern.slots[c0]);
         let mut cmax = 0.0f64;
         for d in 0..5 {
             if nb[d] == NONE {
@@ -730,7 +736,7 @@ fn eliminate<const N: usize>(p: Parts<'_>) -> Result<(), BandRefusal> {
             if end > i {
                 #[cfg(test)]
                 tests::TRIVIAL_PIVOTS.with(|t| t.set(t.get() + end - i));
-                for (c, inv) in inv_pivot.iter_mut().enumerate().take(end).skip(i) {
+                for (c, inv) in (i..end).zip(&mut inv_pivot[i..end]) {
                     *inv = trivial_pivot::<N>(c, &source, (col_max, &mut *top), lower_t)?;
                 }
                 // The columns after the run, as the next pivot expects them (untouched by the
@@ -1212,6 +1218,21 @@ fn forward_pair<const N: usize>(
 ) {
     let (la, lb): (&[f64; N], &[f64; N]) = (la.try_into().unwrap(), lb.try_into().unwrap());
     let xi = x[i];
+    if upwind_i && upwind_j {
+        // Two upwind pivots (cavitated regions): their four entries alone, without the copy
+        // of the N + 1 the pair spans. Each entry gets at most one product: the same sums.
+        let mut x0 = x[i + 1];
+        if xi != 0.0 {
+            x0 += -xi * la[0];
+            x[i + N] += -xi * la[N - 1];
+        }
+        x[i + 1] = x0;
+        if x0 != 0.0 {
+            x[i + 2] += -x0 * lb[0];
+            x[i + 1 + N] += -x0 * lb[N - 1];
+        }
+        return;
+    }
     let (head, rest) = x[i + 1..i + 2 + N].split_at_mut(1);
     let rest: &mut [f64; N] = rest.try_into().unwrap();
     let mut x0 = head[0];
@@ -1254,6 +1275,12 @@ fn backward_pair<const N: usize>(
     (inv_i, inv_j): (f64, f64),
     (zi, zj): (bool, bool),
 ) {
+    if zi && zj {
+        // Both columns of U zero above the diagonal: the two scalings alone.
+        x[i] *= inv_i;
+        x[i - 1] *= inv_j;
+        return;
+    }
     let (uj, ui) = u.split_at(N);
     let (ui, uj): (&[f64; N], &[f64; N]) = (ui.try_into().unwrap(), uj.try_into().unwrap());
     let (t, rest) = x[i - 1 - N..=i].split_at_mut(1);
