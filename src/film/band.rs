@@ -642,7 +642,11 @@ fn load_column<const N: usize>(
                 continue;
             }
             let v = src.values[sl[d]];
-            cmax = cmax.max(v.abs());
+            // (`f64::max` without its NaN handling: a NaN entry is skipped either way.)
+            let a = v.abs();
+            if a > cmax {
+                cmax = a;
+            }
             col[offset[d]] = v;
         }
         col_max[c] = cmax;
@@ -950,7 +954,10 @@ fn trivial_pivot<const N: usize>(
     let mut cmax = 0.0f64;
     for d in 0..5 {
         if nb[d] != NONE {
-            cmax = cmax.max(src.values[sl[d]].abs());
+            let a = src.values[sl[d]].abs();
+            if a > cmax {
+                cmax = a;
+            }
         }
     }
     col_max[c] = cmax;
