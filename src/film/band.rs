@@ -629,13 +629,7 @@ fn load_column<const N: usize>(
         offset[JP] = 2 * nz;
         offset[KM] = nz - 1;
         offset[KP] = nz + 1;
-        let n = m + nz;
-        let c0 = if c + src.shift >= n {
-            c + src.shift - n
-        } else {
-            c + src.shift
-        };
-        let (nb, sl) = (&src.pattern.neighbours[c0], &src.pattern.slots[c0]);
+        let (nb, sl) = column_source(c, src, m + nz);
         let mut cmax = 0.0f64;
         for d in 0..5 {
             if nb[d] == NONE {
@@ -719,9 +713,15 @@ fn eliminate<const N: usize>(p: Parts<'_>) -> Result<(), BandRefusal> {
     let capacity = window.len() / w;
     // Column (and border row) j lives at j − base of the windows.
     let mut base = 0;
-    for c in 0..(nz + 1).min(m) {
-        load_column::<N>(c, c, (nz, m), &source, window, right_window, (col_max, top));
-    }
+    load_span::<N>(
+        0..(nz + 1).min(m),
+        base,
+        (nz, m),
+        &source,
+        window,
+        right_window,
+        (col_max, top),
+    );
     // Row i of U (right of the diagonal) and column i of L (below it), contiguous; the next
     // pivot's row of U when two go together.
     let (mut urow, mut lcol, mut urow2) = (vec![0.0; nz], vec![0.0; nz], vec![0.0; nz]);
@@ -741,23 +741,22 @@ fn eliminate<const N: usize>(p: Parts<'_>) -> Result<(), BandRefusal> {
                 #[cfg(test)]
                 tests::TRIVIAL_PIVOTS.with(|t| t.set(t.get() + end - i));
                 for (c, inv) in (i..end).zip(&mut inv_pivot[i..end]) {
-                    *inv = trivial_pivot::<N>(c, &source, (col_max, &mut *top), lower_t)?;
+                    *inv = trivial_pivot::<N>(c, m + nz, &source, (col_max, &mut *top), lower_t)?;
                 }
                 // The columns after the run, as the next pivot expects them (untouched by the
                 // run: its rows of U are zero).
                 i = end;
                 base = i;
-                for c in i..i + nz {
-                    load_column::<N>(
-                        c,
-                        c - base,
-                        (nz, m),
-                        &source,
-                        window,
-                        right_window,
-                        (col_max, top),
-                    );
-                }
+                let span = i..i + nz;
+                load_span::<N>(
+                    span,
+                    base,
+                    (nz, m),
+                    &source,
+                    window,
+                    right_window,
+                    (col_max, top),
+                );
                 continue;
             }
         }
@@ -882,7 +881,33 @@ fn eliminate<const N: usize>(p: Parts<'_>) -> Result<(), BandRefusal> {
     Ok(())
 }
 
-/// Band column c's matrix entries: the ring's neighbours and slots of the cell it is.
+/// Loads band columns `span` into the windows from their first slot on (column c at c − base),
+/// as [`load_column`].
+#[inline(always)]
+fn load_span<const N: usize>(
+    span: std::ops::Range<usize>,
+    base: usize,
+    sizes: (usize, usize),
+    src: &Source<'_>,
+    window: &mut [f64],
+    right_window: &mut [f64],
+    (col_max, top): (&mut [f64], &mut [usize]),
+) {
+    for c in span {
+        load_column::<N>(
+            c,
+            c - base,
+            sizes,
+            src,
+            window,
+            right_window,
+            (col_max, top),
+        );
+    }
+}
+
+/// Band column c's matrix entries (of `n` unknowns in all): the ring's neighbours and slots
+/// of the cell it is.
 #[inline(always)]
 fn column_source<'s>(c: usize, src: &Source<'s>, n: usize) -> (&'s [usize; 5], &'s [usize; 5]) {
     let c0 = if c + src.shift >= n {
@@ -938,19 +963,19 @@ fn trivial_run<const N: usize>(
     }
 }
 
-/// A pivot of a trivial run ([`trivial_run`]): its largest entry and first row as
+/// Pivot c (of `n` unknowns) of a trivial run ([`trivial_run`]): its largest entry and first row as
 /// [`load_column`] finds them, the pivot checked as the general path checks it, its two
 /// multipliers into L's layout as for an upwind column ([`store_multipliers`]), and the
 /// pivot's inverse returned. The products are the general path's.
 #[inline(always)]
 fn trivial_pivot<const N: usize>(
     c: usize,
+    n: usize,
     src: &Source<'_>,
     (col_max, top): (&mut [f64], &mut [usize]),
     lower_t: &mut [f64],
 ) -> Result<f64, BandRefusal> {
-    let dim = col_max.len();
-    let (nb, sl) = column_source(c, src, dim);
+    let (nb, sl) = column_source(c, src, n);
     let mut cmax = 0.0f64;
     for d in 0..5 {
         if nb[d] != NONE {
