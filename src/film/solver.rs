@@ -256,6 +256,61 @@ const FE_MAX_ITERATIONS: usize = 60;
 /// variable (θ = 1 + κ·u for u < 0).
 const KAPPA: f64 = 1.0;
 
+/// The flow coefficients of a gap (dimensionless, see the module docs): what the residual,
+/// the Jacobian and the state derivatives read of the geometry. Per cell: the expected gap
+/// h_T/c and its derivative per metre (the storage term), and of the θ-face j + ½ the
+/// Poiseuille conductance, the Couette term and their derivatives by the gap per metre. Per
+/// axial face (n_axial + 1 per column of cells): the conductance and its derivative.
+#[derive(Debug, Clone, Default)]
+struct FlowCoefficients {
+    ht_cell: Vec<f64>,
+    dht_cell: Vec<f64>,
+    t_th: Vec<f64>,
+    dt_th: Vec<f64>,
+    a_th: Vec<f64>,
+    da_th: Vec<f64>,
+    t_z: Vec<f64>,
+    dt_z: Vec<f64>,
+}
+
+impl FlowCoefficients {
+    /// Zeros for `cells` cells and `axial_faces` axial faces.
+    fn new(cells: usize, axial_faces: usize) -> Self {
+        let mut f = Self::default();
+        f.resize(cells, axial_faces);
+        f
+    }
+
+    fn resize(&mut self, cells: usize, axial_faces: usize) {
+        for v in [
+            &mut self.ht_cell,
+            &mut self.dht_cell,
+            &mut self.t_th,
+            &mut self.dt_th,
+            &mut self.a_th,
+            &mut self.da_th,
+        ] {
+            v.resize(cells, 0.0);
+        }
+        self.t_z.resize(axial_faces, 0.0);
+        self.dt_z.resize(axial_faces, 0.0);
+    }
+
+    /// Sized as `other`.
+    fn resize_like(&mut self, other: &Self) {
+        self.resize(other.t_th.len(), other.t_z.len());
+    }
+}
+
+/// What a geometry update writes besides the flow coefficients (the workspace's arrays of the
+/// same names, moved out while they are written), and whether `asperity` was all zeros.
+struct GapCells {
+    h_cell: Vec<f64>,
+    asperity: Vec<CellAsperity>,
+    t_mid: Vec<f64>,
+    was_zero: bool,
+}
+
 /// Per-bearing film workspace: problem data, the shared pattern, numeric factors, buffers and
 /// the last solution for warm starts.
 ///
@@ -348,9 +403,6 @@ pub struct FilmSolver {
     /// The branches of every column of cells when a relaxation starts (bit k: row k
     /// pressurised).
     relax_side: Vec<u64>,
-    /// Expected gap h_T/c per cell and its derivative per metre (transient term).
-    ht_cell: Vec<f64>,
-    dht_cell: Vec<f64>,
     /// Backward-Euler storage term, when the film is solved as one step of a transient.
     transient: Option<Transient>,
     /// θ·h_T/c per cell and the stored volume (m³, outside the feed) of the last successful
@@ -359,15 +411,16 @@ pub struct FilmSolver {
     last_volume_m3: f64,
     /// Journal state of the last solve (bearing frame).
     last_state: JournalState,
-    t_th: Vec<f64>,
-    dt_th: Vec<f64>,
-    a_th: Vec<f64>,
-    da_th: Vec<f64>,
-    t_z: Vec<f64>,
+    /// The flow coefficients of the current gap.
+    flow: FlowCoefficients,
+    /// The same, computed on the pool's other core for what is read there (the Jacobian
+    /// and the state derivatives beside the residual and the factorization), and whether it
+    /// is the current gap's ([`Self::helper_flow`]; see [`Self::update_geometry_beside`]).
+    flow_beside: FlowCoefficients,
+    flow_beside_current: bool,
     /// Transmissibility of the mid-plane face per column j on the mirror half (what the full
     /// grid uses there; it only enters the odd, tilt-sensitivity system), else empty.
     t_mid: Vec<f64>,
-    dt_z: Vec<f64>,
     deformation: Option<Vec<f64>>,
     /// Condensed FE compliance of shell and housing, when the problem has one ([`FeElastic`]).
     fe: Option<FeElastic>,
@@ -860,19 +913,14 @@ impl FilmSolver {
             relax_queued: Vec::new(),
             relax_queue: std::collections::VecDeque::new(),
             relax_side: Vec::new(),
-            ht_cell: vec![0.0; n],
-            dht_cell: vec![0.0; n],
             transient: None,
             last_mass: vec![0.0; n],
             last_volume_m3: 0.0,
             last_state: JournalState::at(0.0, 0.0),
-            t_th: vec![0.0; n],
-            dt_th: vec![0.0; n],
-            a_th: vec![0.0; n],
-            da_th: vec![0.0; n],
-            t_z: vec![0.0; nc * (nz + 1)],
+            flow: FlowCoefficients::new(n, nc * (nz + 1)),
+            flow_beside: FlowCoefficients::default(),
+            flow_beside_current: false,
             t_mid: if mirror { vec![0.0; nc] } else { Vec::new() },
-            dt_z: vec![0.0; nc * (nz + 1)],
             deformation: None,
             fe,
             nl_delta,
@@ -1405,17 +1453,7 @@ impl FilmSolver {
     /// Film thickness coefficients for the journal state (dimensionless, see module docs).
     fn update_geometry(&mut self, st: &JournalState) -> Result<(), FilmError> {
         let _t = Trace::new("geometry", self.u.len());
-        let g = self.problem.geometry;
-        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
-        let sigma = self.surface.sigma_m();
-        let omega = self.problem.speed_rad_s;
-        let s_speed = omega / self.omega_ref;
-        let d_theta = self.d_theta;
-        let d_zeta = self.d_zeta;
-        // The axial faces' scale, once (it was two divisions per face).
-        let z_ratio = d_theta / d_zeta;
-        let table = &self.coefficients;
-        let mut h_min = f64::INFINITY;
+        self.flow_beside_current = false;
         // Elastic shell: δ = δ_fixed + C·p(u) from the current pressure (hydrodynamic only;
         // the asperity pressure does not deform the shell in this model).
         if let Some(cm) = self.compliance {
@@ -1427,6 +1465,118 @@ impl FilmSolver {
             }
             self.delta_total = d;
         }
+        let mut flow = std::mem::take(&mut self.flow);
+        let mut cells = self.take_gap_cells();
+        let gap = self.gap_into(st, &mut flow, Some(&mut cells));
+        self.flow = flow;
+        self.finish_geometry(cells, gap)
+    }
+
+    /// [`Self::update_geometry`] to rigid-shell state `st` after `also` (given the film u)
+    /// has run, while the pool's other core computes the same flow coefficients into
+    /// `flow_beside`, for the Jacobian and the state derivatives it computes next
+    /// ([`Self::helper_flow`]). The helper reading the calling core's freshly written
+    /// coefficients, and the calling core overwriting the lines the helper had read, cost a
+    /// geometry update two to three times its time alone (BENCHMARKS.md, session 32); each
+    /// core now reads what it wrote itself. Both copies come from the one function
+    /// ([`Self::gap_into`]), so they are the same to the bit. With an elastic shell (whose
+    /// gap depends on u), or outside a pool of two, the plain update after `also`.
+    pub(super) fn update_geometry_beside(
+        &mut self,
+        st: &JournalState,
+        also: impl FnOnce(&mut [f64]) + Send,
+    ) -> Result<(), FilmError> {
+        let pool = rayon::current_thread_index().is_some() && rayon::current_num_threads() >= 2;
+        if self.compliance.is_some() || !pool {
+            also(&mut self.u);
+            return self.update_geometry(st);
+        }
+        let _t = Trace::new("geometry", self.u.len());
+        self.flow_beside_current = false;
+        let mut u = std::mem::take(&mut self.u);
+        let mut flow = std::mem::take(&mut self.flow);
+        let mut flow_beside = std::mem::take(&mut self.flow_beside);
+        flow_beside.resize_like(&flow);
+        let mut cells = self.take_gap_cells();
+        let this = &*self;
+        let (gap, ()) = beside(
+            || {
+                also(&mut u);
+                this.gap_into(st, &mut flow, Some(&mut cells))
+            },
+            || {
+                this.gap_into(st, &mut flow_beside, None);
+            },
+        );
+        self.u = u;
+        self.flow = flow;
+        self.flow_beside = flow_beside;
+        let done = self.finish_geometry(cells, gap);
+        self.flow_beside_current = done.is_ok();
+        done
+    }
+
+    /// The flow coefficients the Jacobian and the state derivatives read: the copy computed
+    /// on the pool's other core when it is the current gap's, else the calling core's (the
+    /// same values either way).
+    fn helper_flow(&self) -> &FlowCoefficients {
+        if self.flow_beside_current {
+            &self.flow_beside
+        } else {
+            &self.flow
+        }
+    }
+
+    /// The per-cell arrays of the geometry update other than the flow coefficients, moved out
+    /// of the workspace while it is written.
+    fn take_gap_cells(&mut self) -> GapCells {
+        GapCells {
+            h_cell: std::mem::take(&mut self.h_cell),
+            asperity: std::mem::take(&mut self.asperity),
+            t_mid: std::mem::take(&mut self.t_mid),
+            was_zero: self.asperity_zero,
+        }
+    }
+
+    /// Puts back what [`Self::gap_into`] wrote with its smallest gap and contact flag, and
+    /// refuses a collapsed smooth film.
+    fn finish_geometry(
+        &mut self,
+        cells: GapCells,
+        (h_min, all_zero): (f64, bool),
+    ) -> Result<(), FilmError> {
+        self.h_cell = cells.h_cell;
+        self.asperity = cells.asperity;
+        self.t_mid = cells.t_mid;
+        self.h_cell_min = h_min;
+        self.asperity_zero = all_zero;
+        if self.surface.sigma_m() == 0.0 && h_min <= 0.0 {
+            return Err(FilmError::FilmCollapsed { h_min_m: h_min });
+        }
+        Ok(())
+    }
+
+    /// The gap's coefficients at journal state `st` into `flow`, and with `cells` the film
+    /// thickness, the asperity loads and the mid-plane transmissibilities too; returns the
+    /// smallest gap (m) and whether no cell is near contact (true without `cells`). Reads the
+    /// problem, the grid's tables and the shell's deformation only.
+    fn gap_into(
+        &self,
+        st: &JournalState,
+        flow: &mut FlowCoefficients,
+        mut cells: Option<&mut GapCells>,
+    ) -> (f64, bool) {
+        let g = self.problem.geometry;
+        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
+        let sigma = self.surface.sigma_m();
+        let omega = self.problem.speed_rad_s;
+        let s_speed = omega / self.omega_ref;
+        let d_theta = self.d_theta;
+        let d_zeta = self.d_zeta;
+        // The axial faces' scale, once (it was two divisions per face).
+        let z_ratio = d_theta / d_zeta;
+        let table = &self.coefficients;
+        let mut h_min = f64::INFINITY;
         let delta = if self.compliance.is_some() {
             Some(self.delta_total.as_slice())
         } else {
@@ -1444,17 +1594,20 @@ impl FilmSolver {
         let mirror_face = self.mirror_face;
         let dz_cell = self.cell_width_m();
         let half_dz = 0.5 * dz_cell;
-        let h_cell = &mut self.h_cell[..];
-        let asperity = &mut self.asperity[..];
-        let (ht_cell, dht_cell) = (&mut self.ht_cell[..], &mut self.dht_cell[..]);
-        let (t_th, a_th) = (&mut self.t_th[..], &mut self.a_th[..]);
-        let (dt_th, da_th) = (&mut self.dt_th[..], &mut self.da_th[..]);
-        let (t_z, dt_z, t_mid) = (&mut self.t_z[..], &mut self.dt_z[..], &mut self.t_mid[..]);
+        let FlowCoefficients {
+            ht_cell,
+            dht_cell,
+            t_th,
+            dt_th,
+            a_th,
+            da_th,
+            t_z,
+            dt_z,
+        } = flow;
+        let mut all_zero = true;
         // An aligned journal on a rigid shell: the gap depends on θ only, so every cell and
         // face of a column of cells has the same coefficients (bit for bit: the same
         // arguments), looked up once per column instead of once per cell.
-        let was_zero = self.asperity_zero;
-        let mut all_zero = true;
         if st.tilt_x == 0.0 && st.tilt_y == 0.0 && delta.is_none() && !relief.is_active() {
             // The axial faces' factors with the edges' doubling, once (the loop over a
             // column's faces then has no branch).
@@ -1465,26 +1618,31 @@ impl FilmSolver {
                 .collect();
             for j in 0..nc {
                 let h = gap(cos_c[j], sin_c[j], 0.0);
-                let pa = CellAsperity::uniform(contact, h, sigma);
                 let (ht, dht) = table.expected_gap(h);
                 let (kz, dkz) = table.axial_face(h);
                 let (kx, dkx, hc, dhc) = table.theta_face(gap(cos_f[j], sin_f[j], 0.0));
                 h_min = h_min.min(h);
                 let t_scale = th_face_factor[j] * d_zeta / d_theta;
-                let cells = j * nz..(j + 1) * nz;
-                h_cell[cells.clone()].fill(h);
-                // A column away from contact in a film that had none: its zeros are there.
-                let zero = pa.is_zero();
-                if !(zero && was_zero) {
-                    asperity[cells.clone()].fill(pa);
+                let cells_j = j * nz..(j + 1) * nz;
+                if let Some(cl) = cells.as_deref_mut() {
+                    let pa = CellAsperity::uniform(contact, h, sigma);
+                    cl.h_cell[cells_j.clone()].fill(h);
+                    // A column away from contact in a film that had none: its zeros are there.
+                    let zero = pa.is_zero();
+                    if !(zero && cl.was_zero) {
+                        cl.asperity[cells_j.clone()].fill(pa);
+                    }
+                    all_zero &= zero;
+                    if mirror_face {
+                        cl.t_mid[j] = kz * z_ratio;
+                    }
                 }
-                all_zero &= zero;
-                ht_cell[cells.clone()].fill(ht);
-                dht_cell[cells.clone()].fill(dht);
-                t_th[cells.clone()].fill(kx * t_scale);
-                a_th[cells.clone()].fill(s_speed * d_zeta * hc);
-                dt_th[cells.clone()].fill(dkx * t_scale);
-                da_th[cells].fill(s_speed * d_zeta * dhc);
+                ht_cell[cells_j.clone()].fill(ht);
+                dht_cell[cells_j.clone()].fill(dht);
+                t_th[cells_j.clone()].fill(kx * t_scale);
+                a_th[cells_j.clone()].fill(s_speed * d_zeta * hc);
+                dt_th[cells_j.clone()].fill(dkx * t_scale);
+                da_th[cells_j].fill(s_speed * d_zeta * dhc);
                 let faces = j * (nz + 1)..(j + 1) * (nz + 1);
                 let (tz, dtz) = (&mut t_z[faces.clone()], &mut dt_z[faces]);
                 for ((t, dt), &edge) in tz.iter_mut().zip(dtz.iter_mut()).zip(&edge_factor) {
@@ -1494,15 +1652,9 @@ impl FilmSolver {
                 if mirror_face {
                     tz[nz] = 0.0;
                     dtz[nz] = 0.0;
-                    t_mid[j] = kz * z_ratio;
                 }
             }
-            self.h_cell_min = h_min;
-            self.asperity_zero = all_zero;
-            if sigma == 0.0 && h_min <= 0.0 {
-                return Err(FilmError::FilmCollapsed { h_min_m: h_min });
-            }
-            return Ok(());
+            return (h_min, all_zero);
         }
         for j in 0..nc {
             let (cc, sc) = (cos_c[j], sin_c[j]);
@@ -1515,16 +1667,19 @@ impl FilmSolver {
                 let idx = j * nz + k;
                 let dcell = delta.map_or(0.0, |d| d[idx]);
                 let h = gap(cc, sc, z) + dcell;
-                h_cell[idx] = h;
-                // The gap across the cell's width at this angle: the tilt and the relief
-                // vary it, the shell's deformation is one value per cell.
-                asperity[idx] = CellAsperity::over_width(
-                    contact,
-                    sigma,
-                    |zq| gap(cc, sc, zq) + dcell,
-                    (z, dz_cell, h, slope * half_dz + relief.gap_m(z, g.length_m)),
-                );
-                all_zero &= asperity[idx].is_zero();
+                if let Some(cl) = cells.as_deref_mut() {
+                    cl.h_cell[idx] = h;
+                    // The gap across the cell's width at this angle: the tilt and the relief
+                    // vary it, the shell's deformation is one value per cell.
+                    let a = CellAsperity::over_width(
+                        contact,
+                        sigma,
+                        |zq| gap(cc, sc, zq) + dcell,
+                        (z, dz_cell, h, slope * half_dz + relief.gap_m(z, g.length_m)),
+                    );
+                    all_zero &= a.is_zero();
+                    cl.asperity[idx] = a;
+                }
                 (ht_cell[idx], dht_cell[idx]) = table.expected_gap(h);
                 h_min = h_min.min(h);
                 // θ-face j+½: deformation interpolated from the two cells.
@@ -1545,8 +1700,10 @@ impl FilmSolver {
                     // grid's interior-face value is kept for the odd system.
                     t_z[idx] = 0.0;
                     dt_z[idx] = 0.0;
-                    let hf = gap(cc, sc, z) + delta.map_or(0.0, |d| d[j * nz + nz - 1]);
-                    t_mid[j] = table.axial_face(hf).0 * z_ratio;
+                    if let Some(cl) = cells.as_deref_mut() {
+                        let hf = gap(cc, sc, z) + delta.map_or(0.0, |d| d[j * nz + nz - 1]);
+                        cl.t_mid[j] = table.axial_face(hf).0 * z_ratio;
+                    }
                     continue;
                 }
                 let (dface, edge) = if kf == 0 {
@@ -1566,12 +1723,7 @@ impl FilmSolver {
                 dt_z[idx] = edge * dkz * z_ratio;
             }
         }
-        self.h_cell_min = h_min;
-        self.asperity_zero = all_zero;
-        if sigma == 0.0 && h_min <= 0.0 {
-            return Err(FilmError::FilmCollapsed { h_min_m: h_min });
-        }
-        Ok(())
+        (h_min, all_zero)
     }
 
     /// Flux residual for the universal variable `self.u`; returns (max |R|, residual scale).
@@ -1611,7 +1763,7 @@ impl FilmSolver {
                 rd[k] -= flux;
                 lanes.push(k, tt[k] * pc.max(pd) + aa[k]);
             }
-            let tz = &self.t_z[j * (nz + 1)..(j + 1) * (nz + 1)];
+            let tz = &self.flow.t_z[j * (nz + 1)..(j + 1) * (nz + 1)];
             let rc = &mut rc[..nz];
             rc[0] += tz[0] * pp(uc[0]);
             rc[nz - 1] += tz[nz] * pp(uc[nz - 1]);
@@ -1624,7 +1776,7 @@ impl FilmSolver {
         if let Some(tr) = &self.transient {
             let beta = self.storage_coefficient(tr.dt_s);
             let a0 = tr.a0();
-            let ht = &self.ht_cell[..res.len()];
+            let ht = &self.flow.ht_cell[..res.len()];
             let m1 = &tr.mass_prev[..res.len()];
             // (`Transient::history` with its match hoisted out of the loop.)
             match (&tr.mass_prev2, tr.bdf2) {
@@ -1665,8 +1817,8 @@ impl FilmSolver {
         let faces = [
             &self.u[this.clone()],
             &self.u[next],
-            &self.t_th[this.clone()],
-            &self.a_th[this],
+            &self.flow.t_th[this.clone()],
+            &self.flow.a_th[this],
         ];
         (jp, faces)
     }
@@ -1686,7 +1838,7 @@ impl FilmSolver {
         }
         if let Some(tr) = &self.transient {
             let beta = self.storage_coefficient(tr.dt_s);
-            for (c, &ht) in self.ht_cell[..u.len()].iter().enumerate() {
+            for (c, &ht) in self.flow.ht_cell[..u.len()].iter().enumerate() {
                 lanes.push(c, beta * ht);
             }
         }
@@ -1713,14 +1865,14 @@ impl FilmSolver {
         // The θ-flux out of cell (i, k) into (i + 1, k).
         let theta_flux = |i: usize, next: usize| {
             let (a, b) = (i * nz + k, next * nz + k);
-            self.t_th[a] * (pp(u[a]) - pp(u[b])) + self.a_th[a] * th(u[a])
+            self.flow.t_th[a] * (pp(u[a]) - pp(u[b])) + self.flow.a_th[a] * th(u[a])
         };
         let mut r = 0.0;
         if j > 0 {
             r -= theta_flux(jm, j);
         }
         r += theta_flux(j, jp);
-        let tz = &self.t_z[j * (nz + 1)..(j + 1) * (nz + 1)];
+        let tz = &self.flow.t_z[j * (nz + 1)..(j + 1) * (nz + 1)];
         let uc = &u[j * nz..(j + 1) * nz];
         if k == 0 {
             r += tz[0] * pp(uc[0]);
@@ -1739,7 +1891,7 @@ impl FilmSolver {
         }
         if let Some(tr) = &self.transient {
             let beta = self.storage_coefficient(tr.dt_s);
-            r += beta * (tr.a0() * th(u[c]) * self.ht_cell[c] - tr.history(c));
+            r += beta * (tr.a0() * th(u[c]) * self.flow.ht_cell[c] - tr.history(c));
         }
         r
     }
@@ -1778,11 +1930,12 @@ impl FilmSolver {
         // Every slot belongs to one column (cell) and each column writes all of its slots,
         // zeros included (a zeroing pass first was a fifth of this fill's time).
         let (u, is_supply) = (&self.u[..], &self.is_supply[..]);
+        let flow = self.helper_flow();
         let (t_th, t_z, a_th, ht) = (
-            &self.t_th[..],
-            &self.t_z[..],
-            &self.a_th[..],
-            &self.ht_cell[..],
+            &flow.t_th[..],
+            &flow.t_z[..],
+            &flow.a_th[..],
+            &flow.ht_cell[..],
         );
         for j in 0..nc {
             let base = j * (nz + 1);
@@ -1865,34 +2018,38 @@ impl FilmSolver {
             let kk = k % nz;
             // θ-face k → jp (flux stored at index k).
             let d = nb[JP];
-            let f = 0.5 * w * (self.dt_th[k] * (pp(u[k]) - pp(u[d])) + self.da_th[k] * th(u[k]));
+            let f = 0.5
+                * w
+                * (self.flow.dt_th[k] * (pp(u[k]) - pp(u[d])) + self.flow.da_th[k] * th(u[k]));
             add(SELF, f);
             add(JP, -f);
             // θ-face jm → k (flux stored at index jm).
             let m = nb[JM];
-            let f = 0.5 * w * (self.dt_th[m] * (pp(u[m]) - pp(u[k])) + self.da_th[m] * th(u[m]));
+            let f = 0.5
+                * w
+                * (self.flow.dt_th[m] * (pp(u[m]) - pp(u[k])) + self.flow.da_th[m] * th(u[m]));
             add(JM, f);
             add(SELF, -f);
             // Axial faces below (kk) and above (kk + 1).
             let base = j * (nz + 1);
             if kk == 0 {
-                add(SELF, w * self.dt_z[base] * pp(u[k]));
+                add(SELF, w * self.flow.dt_z[base] * pp(u[k]));
             } else {
                 let lo = nb[KM];
-                let f = 0.5 * w * self.dt_z[base + kk] * (pp(u[lo]) - pp(u[k]));
+                let f = 0.5 * w * self.flow.dt_z[base + kk] * (pp(u[lo]) - pp(u[k]));
                 add(KM, f);
                 add(SELF, -f);
             }
             if kk + 1 == nz {
-                add(SELF, w * self.dt_z[base + nz] * pp(u[k]));
+                add(SELF, w * self.flow.dt_z[base + nz] * pp(u[k]));
             } else {
                 let hi = nb[KP];
-                let f = 0.5 * w * self.dt_z[base + kk + 1] * (pp(u[k]) - pp(u[hi]));
+                let f = 0.5 * w * self.flow.dt_z[base + kk + 1] * (pp(u[k]) - pp(u[hi]));
                 add(SELF, f);
                 add(KP, -f);
             }
             if storage != 0.0 {
-                add(SELF, storage * th(u[k]) * self.dht_cell[k] * w);
+                add(SELF, storage * th(u[k]) * self.flow.dht_cell[k] * w);
             }
         }
     }
@@ -2355,7 +2512,7 @@ impl FilmSolver {
             } else {
                 1.0
             };
-            self.last_mass[c] = theta * self.ht_cell[c];
+            self.last_mass[c] = theta * self.flow.ht_cell[c];
             if !self.is_supply[c] {
                 vol += self.last_mass[c] * g.clearance_m * da;
             }
@@ -2618,8 +2775,8 @@ impl FilmSolver {
             let jp = (j + 1) % nc;
             let base = j * (nz + 1);
             let c0 = j * nz;
-            let lo = self.t_z[base] * pp(u[c0]);
-            let hi = self.t_z[base + nz] * pp(u[c0 + nz - 1]);
+            let lo = self.flow.t_z[base] * pp(u[c0]);
+            let hi = self.flow.t_z[base + nz] * pp(u[c0 + nz - 1]);
             edge += lo + hi;
             if self.is_supply[c0] {
                 supply_net += lo;
@@ -2630,7 +2787,7 @@ impl FilmSolver {
             for k in 0..nz {
                 let c = j * nz + k;
                 let d = jp * nz + k;
-                let flux = self.t_th[c] * (pp(u[c]) - pp(u[d])) + self.a_th[c] * th(u[c]);
+                let flux = self.flow.t_th[c] * (pp(u[c]) - pp(u[d])) + self.flow.a_th[c] * th(u[c]);
                 if self.is_supply[c] {
                     supply_net += flux;
                     if !self.is_supply[d] {
@@ -2641,7 +2798,7 @@ impl FilmSolver {
                     supply_net -= flux;
                 }
                 if k + 1 < nz {
-                    let fz = self.t_z[base + k + 1] * (pp(u[c]) - pp(u[c + 1]));
+                    let fz = self.flow.t_z[base + k + 1] * (pp(u[c]) - pp(u[c + 1]));
                     if self.is_supply[c] {
                         supply_net += fz;
                     }
@@ -2871,6 +3028,7 @@ impl FilmSolver {
             beta * tr.a0()
         });
         let u = &self.u;
+        let flow = self.helper_flow();
         let out = &mut rhs[first * n..(first + NC) * n];
         // The θ-faces' terms of the column before (after the loop: of the last column, which
         // the first column's cells receive last), and the axial faces' of this one.
@@ -2881,10 +3039,10 @@ impl FilmSolver {
             let jp = if j + 1 == nc { 0 } else { j + 1 };
             let (uc, ud) = (&u[j * nz..(j + 1) * nz], &u[jp * nz..(jp + 1) * nz]);
             let (dtt, dat) = (
-                &self.dt_th[j * nz..(j + 1) * nz],
-                &self.da_th[j * nz..(j + 1) * nz],
+                &flow.dt_th[j * nz..(j + 1) * nz],
+                &flow.da_th[j * nz..(j + 1) * nz],
             );
-            let dtz = &self.dt_z[j * (nz + 1)..(j + 1) * (nz + 1)];
+            let dtz = &flow.dt_z[j * (nz + 1)..(j + 1) * (nz + 1)];
             let (cf, sf, cc, sc) = (self.cos_f[j], self.sin_f[j], self.cos_c[j], self.sin_c[j]);
             for k in 0..nz {
                 let dflux = dtt[k] * (pp(uc[k]) - pp(ud[k])) + dat[k] * th(uc[k]);
@@ -2906,7 +3064,7 @@ impl FilmSolver {
                 let c = j * nz + k;
                 // The storage term's factor and the cell's dh/ds (last in every entry but the
                 // first column's, which receive the last column's θ-faces before it).
-                let (dm, g) = self.derivative_storage::<NC>(c, k, j, storage);
+                let (dm, g) = self.derivative_storage::<NC>(c, k, j, (storage, &flow.dht_cell));
                 let feed = self.is_supply[c];
                 for s in 0..NC {
                     let mut r = 0.0;
@@ -2934,7 +3092,7 @@ impl FilmSolver {
             std::mem::swap(&mut before, &mut face);
         }
         for (k, last) in before.iter().enumerate() {
-            let (dm, g) = self.derivative_storage::<NC>(k, k, 0, storage);
+            let (dm, g) = self.derivative_storage::<NC>(k, k, 0, (storage, &flow.dht_cell));
             for (s, v) in last.iter().enumerate() {
                 let mut r = out[s * n + k] + v;
                 if storage.is_some() {
@@ -2953,10 +3111,10 @@ impl FilmSolver {
         c: usize,
         k: usize,
         j: usize,
-        storage: Option<f64>,
+        (storage, dht_cell): (Option<f64>, &[f64]),
     ) -> (f64, [f64; NC]) {
         let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
-        let dm = storage.map_or(0.0, |beta_a0| beta_a0 * th(self.u[c]) * self.dht_cell[c]);
+        let dm = storage.map_or(0.0, |beta_a0| beta_a0 * th(self.u[c]) * dht_cell[c]);
         (
             dm,
             gap_derivative::<NC>(self.cos_c[j], self.sin_c[j], self.z_c[k]),
@@ -3012,12 +3170,13 @@ impl FilmSolver {
             .iter_mut()
             .for_each(|x| *x = 0.0);
         let u = &self.u;
+        let flow = self.helper_flow();
         for j in 0..nc {
             let jp = (j + 1) % nc;
             for k in 0..nz {
                 let c = j * nz + k;
                 let d = jp * nz + k;
-                let dflux_dh = self.dt_th[c] * (pp(u[c]) - pp(u[d])) + self.da_th[c] * th(u[c]);
+                let dflux_dh = flow.dt_th[c] * (pp(u[c]) - pp(u[d])) + flow.da_th[c] * th(u[c]);
                 for s in 0..ncols {
                     let v = dflux_dh * dh_th(j, k, s);
                     rhs[(first + s) * n + c] -= v;
@@ -3027,16 +3186,16 @@ impl FilmSolver {
             let base = j * (nz + 1);
             for kf in 0..=nz {
                 let (lo, hi, dflux) = if kf == 0 {
-                    (j * nz, NONE, self.dt_z[base] * pp(u[j * nz]))
+                    (j * nz, NONE, flow.dt_z[base] * pp(u[j * nz]))
                 } else if kf == nz {
                     let c = j * nz + nz - 1;
-                    (c, NONE, self.dt_z[base + nz] * pp(u[c]))
+                    (c, NONE, flow.dt_z[base + nz] * pp(u[c]))
                 } else {
                     let lo = j * nz + kf - 1;
                     (
                         lo,
                         lo + 1,
-                        self.dt_z[base + kf] * (pp(u[lo]) - pp(u[lo + 1])),
+                        flow.dt_z[base + kf] * (pp(u[lo]) - pp(u[lo + 1])),
                     )
                 };
                 for s in 0..ncols {
@@ -3054,7 +3213,7 @@ impl FilmSolver {
             for j in 0..nc {
                 for k in 0..nz {
                     let c = j * nz + k;
-                    let dm = beta * tr.a0() * th(u[c]) * self.dht_cell[c];
+                    let dm = beta * tr.a0() * th(u[c]) * flow.dht_cell[c];
                     for s in 0..ncols {
                         rhs[(first + s) * n + c] -= dm * dh_cell(j, k, s);
                     }
@@ -3290,6 +3449,64 @@ mod tests {
     /// steps weighted by their lengths: a state linear in time is reproduced to round-off,
     /// once per step (later trials of the same step keep their warm start).
     #[test]
+    fn the_other_cores_flow_coefficients_are_the_callers_to_the_bit() {
+        // What the Jacobian and the state derivatives read on the pool's second core is that
+        // core's own copy of the gap's coefficients: it must be the calling core's, bit for
+        // bit, for aligned and tilted states and on the mirror half and the full grid, and
+        // must stop being used once the gap moves on without it.
+        let prob = FilmProblem::representative_main_bearing(Grid {
+            n_axial: 6,
+            n_circ: 36,
+        });
+        let c = prob.geometry.clearance_m;
+        let bits = |f: &FlowCoefficients| {
+            [
+                &f.ht_cell,
+                &f.dht_cell,
+                &f.t_th,
+                &f.dt_th,
+                &f.a_th,
+                &f.da_th,
+                &f.t_z,
+                &f.dt_z,
+            ]
+            .map(|v| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>())
+        };
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut s = FilmSolver::with_problem(prob, FilmSettings::default()).unwrap();
+            let aligned = JournalState::at(0.6 * c, -0.7 * c);
+            let tilted = JournalState {
+                tilt_x: 2e-4,
+                tilt_y: -1e-4,
+                ..aligned
+            };
+            let mut moved = 0;
+            for st in [aligned, tilted, aligned] {
+                if st.tilt_x != 0.0 {
+                    s.leave_mirror();
+                }
+                s.update_geometry_beside(&st, |u| {
+                    u.iter_mut().for_each(|x| *x += 1.0);
+                    moved += 1;
+                })
+                .unwrap();
+                assert!(s.flow_beside_current);
+                assert_eq!(bits(&s.flow_beside), bits(&s.flow));
+                assert!(std::ptr::eq(s.helper_flow(), &s.flow_beside));
+                assert!(s.u.iter().all(|&x| x >= 1.0), "the film was not moved");
+                s.update_geometry(&st).unwrap();
+                assert!(!s.flow_beside_current);
+                assert!(std::ptr::eq(s.helper_flow(), &s.flow));
+            }
+            assert_eq!(moved, 3);
+        });
+    }
+
+    #[test]
     fn an_aligned_rigid_gap_is_looked_up_per_column_to_the_same_bits() {
         // The per-column shortcut of update_geometry against the per-cell loop, which a tilt
         // too small to change any gap (1e-300 · z rounds away) selects.
@@ -3305,14 +3522,14 @@ mod tests {
                 &s.h_cell,
                 &s.asperity.iter().map(|a| a.p0).collect::<Vec<f64>>(),
                 &s.asperity.iter().map(|a| a.d0).collect::<Vec<f64>>(),
-                &s.ht_cell,
-                &s.dht_cell,
-                &s.t_th,
-                &s.a_th,
-                &s.dt_th,
-                &s.da_th,
-                &s.t_z,
-                &s.dt_z,
+                &s.flow.ht_cell,
+                &s.flow.dht_cell,
+                &s.flow.t_th,
+                &s.flow.a_th,
+                &s.flow.dt_th,
+                &s.flow.da_th,
+                &s.flow.t_z,
+                &s.flow.dt_z,
             ]
             .map(|v| v.clone())
         };

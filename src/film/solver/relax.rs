@@ -201,11 +201,13 @@ impl FilmSolver {
         let k = c - j * nz;
         let [_, b, d, km, kp] = self.pattern.neighbours[c];
         let base = j * (nz + 1);
-        let (tz_lo, tz_hi) = (self.t_z[base + k], self.t_z[base + k + 1]);
+        let (tz_lo, tz_hi) = (self.flow.t_z[base + k], self.flow.t_z[base + k + 1]);
         let u = &self.u;
-        let a = self.t_th[c] + self.t_th[b] + tz_lo + tz_hi;
-        let cc = self.a_th[c] + storage * self.ht_cell[c];
-        let mut rhs = self.t_th[c] * pp(u[d]) + self.t_th[b] * pp(u[b]) + self.a_th[b] * th(u[b]);
+        let a = self.flow.t_th[c] + self.flow.t_th[b] + tz_lo + tz_hi;
+        let cc = self.flow.a_th[c] + storage * self.flow.ht_cell[c];
+        let mut rhs = self.flow.t_th[c] * pp(u[d])
+            + self.flow.t_th[b] * pp(u[b])
+            + self.flow.a_th[b] * th(u[b]);
         if let Some(tr) = &self.transient {
             if storage > 0.0 {
                 rhs += storage / tr.a0() * tr.history(c);

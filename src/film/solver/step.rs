@@ -278,15 +278,19 @@ impl FilmSolver {
             };
             let (tx, ty) = (nx * scale_s, ny * scale_s);
             let (dx, dy) = (tx - s.ex_m, ty - s.ey_m);
-            let mut flips = 0;
-            for cell in 0..n {
-                let old = self.u[cell];
-                self.u[cell] += damping * du[cell] + du[n + cell] * dx + du[2 * n + cell] * dy;
-                flips += usize::from((old >= 0.0) != (self.u[cell] >= 0.0));
-            }
             s.ex_m = tx;
             s.ey_m = ty;
-            self.update_geometry(&s)?;
+            // The film moves, and the gap with it, while the other core computes its own
+            // copy of the gap's coefficients for the next Jacobian.
+            let mut flips = 0;
+            let (flips_out, du) = (&mut flips, &du);
+            self.update_geometry_beside(&s, move |u| {
+                for cell in 0..n {
+                    let old = u[cell];
+                    u[cell] += damping * du[cell] + du[n + cell] * dx + du[2 * n + cell] * dy;
+                    *flips_out += usize::from((old >= 0.0) != (u[cell] >= 0.0));
+                }
+            })?;
             self.relax_after_update(flips);
         }
     }
@@ -295,7 +299,7 @@ impl FilmSolver {
     /// predicted film (with an elastic shell, the gap of the predicted pressure); the
     /// iteration's factorization and Krylov counts reset.
     fn start_iterate(&mut self, s: &JournalState) -> Result<(), FilmError> {
-        self.update_geometry(s)?;
+        self.update_geometry_beside(s, |_| {})?;
         self.start_film(s);
         self.impose_supply();
         if self.compliance.is_some() {
