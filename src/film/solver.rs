@@ -260,9 +260,11 @@ const KAPPA: f64 = 1.0;
 /// the Jacobian and the state derivatives read of the geometry. Per cell: the expected gap
 /// h_T/c and its derivative per metre (the storage term), and of the θ-face j + ½ the
 /// Poiseuille conductance, the Couette term and their derivatives by the gap per metre. Per
-/// axial face (n_axial + 1 per column of cells): the conductance and its derivative.
+/// axial face (n_axial + 1 per column of cells): the conductance and its derivative. And the
+/// film thickness of every cell itself, m (the friction reads it).
 #[derive(Debug, Clone, Default)]
 struct FlowCoefficients {
+    h_cell: Vec<f64>,
     ht_cell: Vec<f64>,
     dht_cell: Vec<f64>,
     t_th: Vec<f64>,
@@ -283,6 +285,7 @@ impl FlowCoefficients {
 
     fn resize(&mut self, cells: usize, axial_faces: usize) {
         for v in [
+            &mut self.h_cell,
             &mut self.ht_cell,
             &mut self.dht_cell,
             &mut self.t_th,
@@ -305,7 +308,6 @@ impl FlowCoefficients {
 /// What a geometry update writes besides the flow coefficients (the workspace's arrays of the
 /// same names, moved out while they are written), and whether `asperity` was all zeros.
 struct GapCells {
-    h_cell: Vec<f64>,
     asperity: Vec<CellAsperity>,
     t_mid: Vec<f64>,
     was_zero: bool,
@@ -380,9 +382,7 @@ pub struct FilmSolver {
     /// Per axial face: Δz over the distance its Poiseuille flux spans (1, or more at a groove
     /// edge).
     z_face_factor: Vec<f64>,
-    // per-position coefficients (dimensionless)
-    h_cell: Vec<f64>,
-    /// The smallest of `h_cell` (m), kept by the geometry update that wrote it.
+    /// The smallest of `flow.h_cell` (m), kept by the geometry update that wrote it.
     h_cell_min: f64,
     /// Asperity contact load per cell, averaged over the cell's width at the current gap
     /// ([`asperity::CellAsperity`]), evaluated once per geometry update (the force, its
@@ -904,7 +904,6 @@ impl FilmSolver {
             z_c,
             z_f,
             z_face_factor,
-            h_cell: vec![0.0; n],
             h_cell_min: 0.0,
             asperity: vec![CellAsperity::default(); n],
             asperity_zero: true,
@@ -1531,7 +1530,6 @@ impl FilmSolver {
     /// of the workspace while it is written.
     fn take_gap_cells(&mut self) -> GapCells {
         GapCells {
-            h_cell: std::mem::take(&mut self.h_cell),
             asperity: std::mem::take(&mut self.asperity),
             t_mid: std::mem::take(&mut self.t_mid),
             was_zero: self.asperity_zero,
@@ -1545,7 +1543,6 @@ impl FilmSolver {
         cells: GapCells,
         (h_min, all_zero): (f64, bool),
     ) -> Result<(), FilmError> {
-        self.h_cell = cells.h_cell;
         self.asperity = cells.asperity;
         self.t_mid = cells.t_mid;
         self.h_cell_min = h_min;
@@ -1595,6 +1592,7 @@ impl FilmSolver {
         let dz_cell = self.cell_width_m();
         let half_dz = 0.5 * dz_cell;
         let FlowCoefficients {
+            h_cell,
             ht_cell,
             dht_cell,
             t_th,
@@ -1624,9 +1622,9 @@ impl FilmSolver {
                 h_min = h_min.min(h);
                 let t_scale = th_face_factor[j] * d_zeta / d_theta;
                 let cells_j = j * nz..(j + 1) * nz;
+                h_cell[cells_j.clone()].fill(h);
                 if let Some(cl) = cells.as_deref_mut() {
                     let pa = CellAsperity::uniform(contact, h, sigma);
-                    cl.h_cell[cells_j.clone()].fill(h);
                     // A column away from contact in a film that had none: its zeros are there.
                     let zero = pa.is_zero();
                     if !(zero && cl.was_zero) {
@@ -1667,8 +1665,8 @@ impl FilmSolver {
                 let idx = j * nz + k;
                 let dcell = delta.map_or(0.0, |d| d[idx]);
                 let h = gap(cc, sc, z) + dcell;
+                h_cell[idx] = h;
                 if let Some(cl) = cells.as_deref_mut() {
-                    cl.h_cell[idx] = h;
                     // The gap across the cell's width at this angle: the tilt and the relief
                     // vary it, the shell's deformation is one value per cell.
                     let a = CellAsperity::over_width(
@@ -2639,7 +2637,7 @@ impl FilmSolver {
         if let Some(fill) = fill {
             sol.pressure_pa = self.to_full_layout(&p);
             sol.fill = self.to_full_layout(&fill);
-            sol.film_m = self.to_full_layout(&self.h_cell);
+            sol.film_m = self.to_full_layout(&self.flow.h_cell);
         }
         Ok(sol)
     }
@@ -2667,7 +2665,7 @@ impl FilmSolver {
             for k in 0..nz {
                 let c = j * nz + k;
                 let z = self.z_c[k];
-                let h = self.h_cell[c];
+                let h = self.flow.h_cell[c];
                 let theta = if self.u[c] < 0.0 {
                     1.0 + KAPPA * self.u[c]
                 } else {
@@ -2718,6 +2716,8 @@ impl FilmSolver {
     /// The friction forces on the journal at pressures `p` (N): [in the film (the cavitated
     /// cells' Couette shear by their fill), over the full film, of the asperities].
     fn output_friction(&self, p: &[f64]) -> [f64; 3] {
+        // (Beside the loads, on the pool's other core: its own copy.)
+        let flow = self.helper_flow();
         let prob = &self.problem;
         let g = prob.geometry;
         let (nz, nc) = (self.nz, prob.grid.n_circ);
@@ -2732,7 +2732,7 @@ impl FilmSolver {
             let jm = (j + nc - 1) % nc;
             for k in 0..nz {
                 let c = j * nz + k;
-                let h = self.h_cell[c];
+                let h = flow.h_cell[c];
                 let theta = if self.u[c] < 0.0 {
                     1.0 + KAPPA * self.u[c]
                 } else {
@@ -2764,6 +2764,8 @@ impl FilmSolver {
     /// The film's flows (dimensionless fluxes): [out at both edges, net out of the supply
     /// cells, into the film from the supply].
     fn output_flows(&self) -> [f64; 3] {
+        // (Beside the loads, on the pool's other core: its own copy.)
+        let flow = self.helper_flow();
         let (nz, nc) = (self.nz, self.problem.grid.n_circ);
         let pp = |x: f64| x.max(0.0);
         let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
@@ -2775,8 +2777,8 @@ impl FilmSolver {
             let jp = (j + 1) % nc;
             let base = j * (nz + 1);
             let c0 = j * nz;
-            let lo = self.flow.t_z[base] * pp(u[c0]);
-            let hi = self.flow.t_z[base + nz] * pp(u[c0 + nz - 1]);
+            let lo = flow.t_z[base] * pp(u[c0]);
+            let hi = flow.t_z[base + nz] * pp(u[c0 + nz - 1]);
             edge += lo + hi;
             if self.is_supply[c0] {
                 supply_net += lo;
@@ -2787,7 +2789,7 @@ impl FilmSolver {
             for k in 0..nz {
                 let c = j * nz + k;
                 let d = jp * nz + k;
-                let flux = self.flow.t_th[c] * (pp(u[c]) - pp(u[d])) + self.flow.a_th[c] * th(u[c]);
+                let flux = flow.t_th[c] * (pp(u[c]) - pp(u[d])) + flow.a_th[c] * th(u[c]);
                 if self.is_supply[c] {
                     supply_net += flux;
                     if !self.is_supply[d] {
@@ -2798,7 +2800,7 @@ impl FilmSolver {
                     supply_net -= flux;
                 }
                 if k + 1 < nz {
-                    let fz = self.flow.t_z[base + k + 1] * (pp(u[c]) - pp(u[c + 1]));
+                    let fz = flow.t_z[base + k + 1] * (pp(u[c]) - pp(u[c + 1]));
                     if self.is_supply[c] {
                         supply_net += fz;
                     }
@@ -3519,7 +3521,7 @@ mod tests {
         let aligned = JournalState::at(0.6 * c, -0.7 * c);
         let arrays = |s: &FilmSolver| {
             [
-                &s.h_cell,
+                &s.flow.h_cell,
                 &s.asperity.iter().map(|a| a.p0).collect::<Vec<f64>>(),
                 &s.asperity.iter().map(|a| a.d0).collect::<Vec<f64>>(),
                 &s.flow.ht_cell,

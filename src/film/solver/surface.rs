@@ -41,7 +41,7 @@ impl FilmSolver {
     pub(super) fn surface_gap(&self, st: &JournalState, j: usize, k: usize, z: f64) -> f64 {
         let g = &self.problem.geometry;
         let cs = (self.cos_c[j], self.sin_c[j]);
-        let h = self.h_cell[j * self.nz + k];
+        let h = self.flow.h_cell[j * self.nz + k];
         nominal_gap(g, st, cs, z) + (h - nominal_gap(g, st, cs, self.z_c[k]))
     }
 
@@ -60,7 +60,7 @@ impl FilmSolver {
             return 0.0;
         }
         let limit = crate::surface::CONTACT_LAMBDA * sigma;
-        let h = self.h_cell[j * self.nz + k];
+        let h = self.flow.h_cell[j * self.nz + k];
         let dz = self.cell_width_m();
         let z = self.z_c[k];
         // Far from contact (most cells): the gap falls across half a cell by at most the
