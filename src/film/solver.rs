@@ -1735,34 +1735,89 @@ impl FilmSolver {
     /// [`Self::residual`] written into `res` (of the film's length), reading the film only.
     pub(super) fn residual_into(&self, res: &mut [f64]) -> (f64, f64) {
         let _t = Trace::new("residual", self.u.len());
+        let nc = self.problem.grid.n_circ;
+        let (scale, rmax) = self.residual_columns_into(&self.flow, res, 0..nc);
+        (rmax.max(), scale.max().max(f64::MIN_POSITIVE))
+    }
+
+    /// The entries of [`Self::residual_into`] of the cells of columns of cells `columns` into
+    /// `res` (those cells only, in order), from the flow coefficients `flow` (the current
+    /// gap's, either copy): every entry to the bit what the whole pass gives it, with the
+    /// same terms in the same order (a range not starting the ring first takes its first
+    /// column's upstream θ-face, as the whole pass does; column 0 takes the ring's last one
+    /// last). Returns the running maxima of the residual scale's terms and of the entries'
+    /// magnitudes (feed cells aside) over these cells: the whole pass's, combined over ranges
+    /// that cover the ring ([`MaxLanes::merge`]), since a largest element does not depend on
+    /// the grouping.
+    fn residual_columns_into(
+        &self,
+        flow: &FlowCoefficients,
+        res: &mut [f64],
+        columns: std::ops::Range<usize>,
+    ) -> (MaxLanes, MaxLanes) {
         let (nz, nc) = (self.nz, self.problem.grid.n_circ);
+        let (j0, j1) = (columns.start, columns.end);
+        let (mut lanes, mut rmax) = (MaxLanes::default(), MaxLanes::default());
+        if j0 >= j1 {
+            return (lanes, rmax);
+        }
+        let first = j0 * nz;
+        let res = &mut res[..(j1 - j0) * nz];
         let u = &self.u;
         res.iter_mut().for_each(|r| *r = 0.0);
-        // The residual scale, as four running maxima (one chain of `max` per cell would bound
-        // the loop by its latency; the largest of a set is the same in any grouping).
-        let mut lanes = MaxLanes::default();
         let pp = |x: f64| x.max(0.0);
         let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
+        // The θ-faces j + ½ of column j: the next column, and u on both sides, the Poiseuille
+        // conductances and the Couette terms.
+        let faces = |j: usize| {
+            let jp = if j + 1 == nc { 0 } else { j + 1 };
+            let (this, next) = (j * nz..(j + 1) * nz, jp * nz..(jp + 1) * nz);
+            (
+                jp,
+                [
+                    &u[this.clone()],
+                    &u[next],
+                    &flow.t_th[this.clone()],
+                    &flow.a_th[this],
+                ],
+            )
+        };
+        let flux = |[uc, ud, tt, aa]: [&[f64]; 4], k: usize| {
+            tt[k] * (pp(uc[k]) - pp(ud[k])) + aa[k] * th(uc[k])
+        };
+        if j0 > 0 {
+            let (_, f) = faces(j0 - 1);
+            for (k, r) in res[..nz].iter_mut().enumerate() {
+                *r -= flux(f, k);
+            }
+        }
         // Column by column on slices (no index arithmetic or bounds checks per cell); every
         // cell receives the same terms in the same order as a cell-by-cell loop.
-        for j in 0..nc {
-            let (jp, [uc, ud, tt, aa]) = self.theta_faces_of_column(j);
-            let (rc, rd) = if jp > j {
-                let (lo, hi) = res.split_at_mut(jp * nz);
-                (&mut lo[j * nz..], &mut hi[..nz])
+        for j in j0..j1 {
+            let (jp, f) = faces(j);
+            let [uc, ud, tt, aa] = f;
+            let at = (j - j0) * nz;
+            // The next column's share of the face when it is in this range (column 0's comes
+            // last, below).
+            if jp > j && jp < j1 {
+                let (rc, rd) = res[at..at + 2 * nz].split_at_mut(nz);
+                for k in 0..nz {
+                    let (pc, pd) = (pp(uc[k]), pp(ud[k]));
+                    let flux = tt[k] * (pc - pd) + aa[k] * th(uc[k]);
+                    rc[k] += flux;
+                    rd[k] -= flux;
+                    lanes.push(k, tt[k] * pc.max(pd) + aa[k]);
+                }
             } else {
-                let (lo, hi) = res.split_at_mut(j * nz);
-                (&mut hi[..nz], &mut lo[jp * nz..(jp + 1) * nz])
-            };
-            for k in 0..nz {
-                let (pc, pd) = (pp(uc[k]), pp(ud[k]));
-                let flux = tt[k] * (pc - pd) + aa[k] * th(uc[k]);
-                rc[k] += flux;
-                rd[k] -= flux;
-                lanes.push(k, tt[k] * pc.max(pd) + aa[k]);
+                let rc = &mut res[at..at + nz];
+                for k in 0..nz {
+                    let (pc, pd) = (pp(uc[k]), pp(ud[k]));
+                    rc[k] += tt[k] * (pc - pd) + aa[k] * th(uc[k]);
+                    lanes.push(k, tt[k] * pc.max(pd) + aa[k]);
+                }
             }
-            let tz = &self.flow.t_z[j * (nz + 1)..(j + 1) * (nz + 1)];
-            let rc = &mut rc[..nz];
+            let tz = &flow.t_z[j * (nz + 1)..(j + 1) * (nz + 1)];
+            let rc = &mut res[at..at + nz];
             rc[0] += tz[0] * pp(uc[0]);
             rc[nz - 1] += tz[nz] * pp(uc[nz - 1]);
             for kf in 1..nz {
@@ -1771,38 +1826,47 @@ impl FilmSolver {
                 rc[kf] -= flux;
             }
         }
+        if j0 == 0 {
+            let (_, f) = faces(nc - 1);
+            for (k, r) in res[..nz].iter_mut().enumerate() {
+                *r -= flux(f, k);
+            }
+        }
+        let cells = first..first + res.len();
         if let Some(tr) = &self.transient {
             let beta = self.storage_coefficient(tr.dt_s);
             let a0 = tr.a0();
-            let ht = &self.flow.ht_cell[..res.len()];
-            let m1 = &tr.mass_prev[..res.len()];
+            let (ht, m1, uu) = (
+                &flow.ht_cell[cells.clone()],
+                &tr.mass_prev[cells.clone()],
+                &u[cells.clone()],
+            );
             // (`Transient::history` with its match hoisted out of the loop.)
             match (&tr.mass_prev2, tr.bdf2) {
                 (Some((m2, _)), true) => {
-                    let m2 = &m2[..res.len()];
-                    for c in 0..res.len() {
-                        let hist = bdf2_old_level(m1[c], m2[c]);
-                        res[c] += beta * (a0 * th(u[c]) * ht[c] - hist);
-                        lanes.push(c, beta * ht[c]);
+                    let m2 = &m2[cells.clone()];
+                    for i in 0..res.len() {
+                        let hist = bdf2_old_level(m1[i], m2[i]);
+                        res[i] += beta * (a0 * th(uu[i]) * ht[i] - hist);
+                        lanes.push(first + i, beta * ht[i]);
                     }
                 }
                 _ => {
-                    for c in 0..res.len() {
-                        res[c] += beta * (a0 * th(u[c]) * ht[c] - m1[c]);
-                        lanes.push(c, beta * ht[c]);
+                    for i in 0..res.len() {
+                        res[i] += beta * (a0 * th(uu[i]) * ht[i] - m1[i]);
+                        lanes.push(first + i, beta * ht[i]);
                     }
                 }
             }
         }
-        let mut rmax = MaxLanes::default();
-        for (c, r) in res.iter_mut().enumerate() {
-            if self.is_supply[c] {
+        for ((c, r), &feed) in cells.zip(res.iter_mut()).zip(&self.is_supply[first..]) {
+            if feed {
                 *r = 0.0;
             } else {
                 rmax.push(c, r.abs());
             }
         }
-        (rmax.max(), lanes.max().max(f64::MIN_POSITIVE))
+        (lanes, rmax)
     }
 
     /// The θ-faces j + ½ of column of cells j: the next column's index, and the slices of
@@ -3269,6 +3333,16 @@ impl MaxLanes {
     fn max(&self) -> f64 {
         self.0.iter().fold(0.0, |a, &b| a.max(b))
     }
+
+    /// The lanes of both, as if every value pushed into `other` had been pushed here.
+    fn merge(mut self, other: Self) -> Self {
+        for (l, &v) in self.0.iter_mut().zip(&other.0) {
+            if v > *l {
+                *l = v;
+            }
+        }
+        self
+    }
 }
 
 /// dh/ds of the rigid gap at a point (cos θ, sin θ, z) for the first `NC` of the journal
@@ -3450,6 +3524,49 @@ mod tests {
     /// A step starts from the last two accepted levels extrapolated to its end, with unequal
     /// steps weighted by their lengths: a state linear in time is reproduced to round-off,
     /// once per step (later trials of the same step keep their warm start).
+    #[test]
+    fn a_residual_in_two_ranges_of_columns_is_the_whole_pass_to_the_bit() {
+        // The bordered step splits the residual between the pool's cores by columns of
+        // cells: any split must give every entry, the scale and the largest entry of the
+        // whole pass, on the mirror half and the full grid, steady and in BDF2 steps, with
+        // fronts everywhere (every cell's terms then show their order in the last bit).
+        for mirror in [true, false] {
+            let (mut film, c) = solved_film(mirror);
+            let check = |film: &mut FilmSolver, what: &str| {
+                for (i, u) in film.u.iter_mut().enumerate() {
+                    *u += 0.3 * ((i as f64) * 0.37).sin();
+                }
+                film.impose_supply();
+                let (nz, nc) = (film.nz, film.problem.grid.n_circ);
+                let mut whole = vec![0.0; film.u.len()];
+                let (rmax, scale) = film.residual_into(&mut whole);
+                for split in [0, 1, nc / 3, nc - 1, nc] {
+                    let mut parts = vec![f64::NAN; film.u.len()];
+                    let (head, tail) = parts.split_at_mut(split * nz);
+                    let (s0, r0) = film.residual_columns_into(&film.flow, head, 0..split);
+                    let (s1, r1) = film.residual_columns_into(&film.flow, tail, split..nc);
+                    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(
+                        bits(&parts),
+                        bits(&whole),
+                        "{what}, mirror {mirror}, {split}"
+                    );
+                    assert_eq!(r0.merge(r1).max().to_bits(), rmax.to_bits());
+                    let s = s0.merge(s1).max().max(f64::MIN_POSITIVE);
+                    assert_eq!(s.to_bits(), scale.to_bits(), "{what}, {split}");
+                }
+            };
+            check(&mut film, "steady");
+            film.begin_transient(2e-4).unwrap();
+            for (i, what) in ["backward Euler", "BDF2"].iter().enumerate() {
+                let e = 0.35 + 0.02 * i as f64;
+                film.solve(&JournalState::at(e * c, -0.62 * c)).unwrap();
+                check(&mut film, what);
+                film.accept_step();
+            }
+        }
+    }
+
     #[test]
     fn the_other_cores_flow_coefficients_are_the_callers_to_the_bit() {
         // What the Jacobian and the state derivatives read on the pool's second core is that

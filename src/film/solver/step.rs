@@ -76,6 +76,11 @@ pub struct StepOutcome {
     pub residual: f64,
 }
 
+/// The share of the columns of cells (numerator, denominator) whose residual the calling
+/// core works out beside the Jacobian in a piezoviscous film; the helper does the rest after
+/// the Jacobian (see `bordered_iterations`).
+const RESIDUAL_COLUMNS_HERE: (usize, usize) = (2, 3);
+
 impl FilmSolver {
     /// Solves one time step of a transient (see [`FilmSolver::begin_transient`]): finds the
     /// journal position (tilts held at `guess`'s) at which film plus asperity force plus the
@@ -170,14 +175,32 @@ impl FilmSolver {
                 let mut res = std::mem::take(&mut self.res);
                 let mut v = std::mem::take(&mut self.values_ahead);
                 v.resize(self.values.len(), 0.0);
+                // The helper takes the last columns' residual after the Jacobian when the
+                // load's pressures cost a logarithm each (a piezoviscous film): the calling
+                // core's residual and load took half as long again as the Jacobian alone
+                // (phase timers, BENCHMARKS.md session 32).
+                let (nz, nc) = (self.nz, self.problem.grid.n_circ);
+                let split = if self.problem.viscosity.alpha_per_pa > 0.0 {
+                    (nc * RESIDUAL_COLUMNS_HERE.0).div_ceil(RESIDUAL_COLUMNS_HERE.1)
+                } else {
+                    nc
+                };
                 let this = &*self;
-                let ((r, load), ()) = super::beside(
-                    || (this.residual_into(&mut res), this.total_load()),
-                    || this.fill_rigid_jacobian_into(&mut v),
+                let (head, tail) = res.split_at_mut(split * nz);
+                let (((scale, rmax), load), (scale_b, rmax_b)) = super::beside(
+                    || {
+                        let r = this.residual_columns_into(&this.flow, head, 0..split);
+                        (r, this.total_load())
+                    },
+                    || {
+                        this.fill_rigid_jacobian_into(&mut v);
+                        this.residual_columns_into(this.helper_flow(), tail, split..nc)
+                    },
                 );
+                let (scale, rmax) = (scale.merge(scale_b), rmax.merge(rmax_b));
                 self.res = res;
                 self.values_ahead = v;
-                (r.0, r.1, load)
+                (rmax.max(), scale.max().max(f64::MIN_POSITIVE), load)
             } else {
                 let (rmax, scale) = self.residual();
                 (rmax, scale, self.total_load())
