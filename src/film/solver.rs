@@ -418,6 +418,9 @@ pub struct FilmSolver {
     /// is the current gap's ([`Self::helper_flow`]; see [`Self::update_geometry_beside`]).
     flow_beside: FlowCoefficients,
     flow_beside_current: bool,
+    /// The pressures (Pa) of every cell a bordered step's load last worked out, kept for the
+    /// step's outputs ([`Self::pressure_of`]).
+    pressures_last: Vec<f64>,
     /// Transmissibility of the mid-plane face per column j on the mirror half (what the full
     /// grid uses there; it only enters the odd, tilt-sensitivity system), else empty.
     t_mid: Vec<f64>,
@@ -919,6 +922,7 @@ impl FilmSolver {
             flow: FlowCoefficients::new(n, nc * (nz + 1)),
             flow_beside: FlowCoefficients::default(),
             flow_beside_current: false,
+            pressures_last: Vec::new(),
             t_mid: if mirror { vec![0.0; nc] } else { Vec::new() },
             deformation: None,
             fe,
@@ -2608,7 +2612,13 @@ impl FilmSolver {
         iterations: usize,
         residual: f64,
     ) -> Result<FilmSolution, FilmError> {
-        self.outputs_to(st, iterations, residual, self.settings.friction_and_flows)
+        self.outputs_to(
+            st,
+            iterations,
+            residual,
+            self.settings.friction_and_flows,
+            None,
+        )
     }
 
     /// Fills in what a solve with [`FilmSettings::friction_and_flows`] off left out (friction,
@@ -2616,7 +2626,8 @@ impl FilmSolver {
     /// iteration counts, stored oil and sensitivities are kept. The same numbers as a solve
     /// with the setting on.
     pub fn complete_outputs(&self, lean: FilmSolution) -> Result<FilmSolution, FilmError> {
-        let mut full = self.outputs_to(&self.last_state, lean.iterations, lean.residual, true)?;
+        let mut full =
+            self.outputs_to(&self.last_state, lean.iterations, lean.residual, true, None)?;
         full.stored_volume_m3 = lean.stored_volume_m3;
         full.storage_rate_m3_s = lean.storage_rate_m3_s;
         full.factorizations = lean.factorizations;
@@ -2626,13 +2637,16 @@ impl FilmSolver {
         Ok(full)
     }
 
-    /// The solution's outputs at the current film; friction, flows and fields when `full`.
-    fn outputs_to(
+    /// The solution's outputs at the current film; friction, flows and fields when `full`;
+    /// from the cells' `pressures` (Pa, [`Self::pressure_of`] of each) when the caller has
+    /// them.
+    pub(super) fn outputs_to(
         &self,
         st: &JournalState,
         iterations: usize,
         residual: f64,
         full: bool,
+        pressures: Option<&[f64]>,
     ) -> Result<FilmSolution, FilmError> {
         let _t = Trace::new("outputs", self.u.len());
         let prob = &self.problem;
@@ -2646,10 +2660,14 @@ impl FilmSolver {
                 alpha_q: alpha * qmax,
             });
         }
-        let mut p = vec![0.0; n];
-        for (c, pc) in p.iter_mut().enumerate() {
-            *pc = self.pressure_of(c);
-        }
+        let computed: Vec<f64>;
+        let p = match pressures {
+            Some(p) => p,
+            None => {
+                computed = (0..n).map(|c| self.pressure_of(c)).collect();
+                &computed
+            }
+        };
         let mut sol = FilmSolution {
             iterations,
             residual,
@@ -2659,10 +2677,10 @@ impl FilmSolver {
         // Three independent reads of the film, on the pool's two cores when there are two
         // (each sums its cells in the same order as one loop over them would).
         let (cells, (friction, flows)) = beside(
-            || self.output_loads(st, &p, &mut sol),
+            || self.output_loads(st, p, &mut sol),
             || {
                 if full {
-                    (Some(self.output_friction(&p)), Some(self.output_flows()))
+                    (Some(self.output_friction(p)), Some(self.output_flows()))
                 } else {
                     (None, None)
                 }
@@ -2699,7 +2717,7 @@ impl FilmSolver {
         sol.supply_flow_m3_s = supply_net * q_scale;
         sol.feed_inflow_m3_s = feed_in * q_scale;
         if let Some(fill) = fill {
-            sol.pressure_pa = self.to_full_layout(&p);
+            sol.pressure_pa = self.to_full_layout(p);
             sol.fill = self.to_full_layout(&fill);
             sol.film_m = self.to_full_layout(&self.flow.h_cell);
         }

@@ -185,12 +185,20 @@ impl FilmSolver {
                 } else {
                     nc
                 };
+                // The load's pressures are kept for the step's outputs, should this iterate
+                // be the converged one.
+                let mut pressures = std::mem::take(&mut self.pressures_last);
+                pressures.resize(n, 0.0);
                 let this = &*self;
                 let (head, tail) = res.split_at_mut(split * nz);
                 let (((scale, rmax), load), (scale_b, rmax_b)) = super::beside(
                     || {
                         let r = this.residual_columns_into(&this.flow, head, 0..split);
-                        (r, this.total_load())
+                        let load = this.load_over(0..nc, [0.0; 4], |c| {
+                            pressures[c] = this.pressure_of(c);
+                            pressures[c]
+                        });
+                        (r, load)
                     },
                     || {
                         this.fill_rigid_jacobian_into(&mut v);
@@ -198,6 +206,7 @@ impl FilmSolver {
                     },
                 );
                 let (scale, rmax) = (scale.merge(scale_b), rmax.merge(rmax_b));
+                self.pressures_last = pressures;
                 self.res = res;
                 self.values_ahead = v;
                 (rmax.max(), scale.max().max(f64::MIN_POSITIVE), load)
@@ -217,7 +226,12 @@ impl FilmSolver {
                 );
             }
             if rel <= settings.film_tolerance && gerr <= settings.force_tolerance && it > 0 {
-                return self.finish_step(s, it, [rel, gerr], k_film, &du);
+                // (The pressures of this iterate when the load above kept them.)
+                let pressures = std::mem::take(&mut self.pressures_last);
+                let kept = ahead.then_some(&pressures[..]);
+                let done = self.finish_step(s, it, [rel, gerr], k_film, &du, kept);
+                self.pressures_last = pressures;
+                return done;
             }
             if it >= settings.max_iterations || !rel.is_finite() || !gerr.is_finite() {
                 return Err(FilmError::NotConverged {
@@ -339,16 +353,27 @@ impl FilmSolver {
     /// u and geometry (N, N·m; the moment ∬ z·dF about the mid-plane, as
     /// [`FilmSolution::moment_nm`]).
     fn total_load(&self) -> [f64; 4] {
-        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
+        let nc = self.problem.grid.n_circ;
+        self.load_over(0..nc, [0.0; 4], |c| self.pressure_of(c))
+    }
+
+    /// [`Self::total_load`]'s sums continued from `f` over columns of cells `columns`, with
+    /// the pressure of cell c (Pa) from `pressure` (called once per cell, in order).
+    fn load_over(
+        &self,
+        columns: std::ops::Range<usize>,
+        mut f: [f64; 4],
+        mut pressure: impl FnMut(usize) -> f64,
+    ) -> [f64; 4] {
+        let nz = self.nz;
         let da = self.cell_area_m2();
         // (Zero asperity terms add nothing: each sum below stays as it is, bit for bit.)
         let contact = self.surface.sigma_m() > 0.0 && !self.asperity_zero;
-        let mut f = [0.0; 4];
-        for j in 0..nc {
+        for j in columns {
             let (cc, sc) = (self.cos_c[j], self.sin_c[j]);
             for k in 0..nz {
                 let cell = j * nz + k;
-                let p = self.pressure_of(cell);
+                let p = pressure(cell);
                 let z = self.z_c[k];
                 let asp = if contact {
                     self.asperity[cell].load((cc, sc), z)
@@ -436,7 +461,9 @@ impl FilmSolver {
         (fa, k)
     }
 
-    /// Outputs of the converged step; keeps B as the tangent of the next step's predictor.
+    /// Outputs of the converged step (at the film's `pressures`, Pa, when the caller has them:
+    /// [`Self::pressure_of`] of every cell); keeps B as the tangent of the next step's
+    /// predictor.
     fn finish_step(
         &mut self,
         s: JournalState,
@@ -444,11 +471,13 @@ impl FilmSolver {
         [film_residual, residual]: [f64; 2],
         k_film: [[f64; 2]; 2],
         du: &[f64],
+        pressures: Option<&[f64]>,
     ) -> Result<StepOutcome, FilmError> {
         let _t = Trace::new("step_outputs", self.u.len());
         let n = self.u.len();
         self.has_warm_start = true;
-        let mut solution = self.outputs(&s, iterations, film_residual)?;
+        let full = self.settings.friction_and_flows;
+        let mut solution = self.outputs_to(&s, iterations, film_residual, full, pressures)?;
         self.record_mass(&mut solution, &s);
         self.tangent[..2 * n].copy_from_slice(&du[n..3 * n]);
         self.tangent_cols = 2;
