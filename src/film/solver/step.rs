@@ -271,7 +271,12 @@ impl FilmSolver {
                 du[n..3 * n].copy_from_slice(&self.rhs[..2 * n]);
             }
             // Condensed force balance.
-            let (f_a, k4) = self.load_linearization::<2, 2>(&du);
+            // The load change here, the stiffness on the other core.
+            let this = &*self;
+            let ((f_a, _), (_, k4)) = super::beside(
+                || this.load_linearization_parts::<0, 2, true>(&du),
+                || this.load_linearization_parts::<2, 2, false>(&du),
+            );
             let k = [[k4[0][0], k4[0][1]], [k4[1][0], k4[1][1]]];
             k_film = k;
             let rhs = [w[0] - fi[0] - f[0] - f_a[0], w[1] - fi[1] - f[1] - f_a[1]];
@@ -399,6 +404,16 @@ impl FilmSolver {
         &self,
         du: &[f64],
     ) -> ([f64; 4], [[f64; 4]; 4]) {
+        self.load_linearization_parts::<NC, NR, true>(du)
+    }
+
+    /// [`Self::load_linearization`], the load change only when `FA` (else zeros): the two
+    /// parts are separate sums, each the same with the other or without it (the bordered
+    /// step forms them on the pool's two cores).
+    fn load_linearization_parts<const NC: usize, const NR: usize, const FA: bool>(
+        &self,
+        du: &[f64],
+    ) -> ([f64; 4], [[f64; 4]; 4]) {
         let ncols = NC;
         let (nz, nc) = (self.nz, self.problem.grid.n_circ);
         let n = nz * nc;
@@ -431,7 +446,9 @@ impl FilmSolver {
                 }
                 let da_p = dp_du * du[cell];
                 for a in 0..NR {
-                    fa[a] += da_p * dir[a];
+                    if FA {
+                        fa[a] += da_p * dir[a];
+                    }
                     for b in 0..ncols {
                         k[a][b] += dp[b] * dir[a];
                     }
@@ -440,7 +457,7 @@ impl FilmSolver {
         }
         // The asperity load's own stiffness (at fixed film), a column of cells at a time.
         let mut k_asp = StiffnessSum::default();
-        if sigma > 0.0 && !self.asperity_zero {
+        if ncols > 0 && sigma > 0.0 && !self.asperity_zero {
             for j in 0..nc {
                 let mut g = [0.0; 3];
                 for kk in 0..nz {
