@@ -263,7 +263,7 @@ const KAPPA: f64 = 1.0;
 /// axial face (n_axial + 1 per column of cells): the conductance and its derivative. And the
 /// film thickness of every cell itself, m (the friction reads it).
 #[derive(Debug, Clone, Default)]
-struct FlowCoefficients {
+pub(super) struct FlowCoefficients {
     h_cell: Vec<f64>,
     ht_cell: Vec<f64>,
     dht_cell: Vec<f64>,
@@ -403,6 +403,8 @@ pub struct FilmSolver {
     /// The branches of every column of cells when a relaxation starts (bit k: row k
     /// pressurised).
     relax_side: Vec<u64>,
+    /// The front cells and their residuals when a relaxation starts.
+    relax_front: Vec<(usize, f64)>,
     /// Backward-Euler storage term, when the film is solved as one step of a transient.
     transient: Option<Transient>,
     /// θ·h_T/c per cell and the stored volume (m³, outside the feed) of the last successful
@@ -915,6 +917,7 @@ impl FilmSolver {
             relax_queued: Vec::new(),
             relax_queue: std::collections::VecDeque::new(),
             relax_side: Vec::new(),
+            relax_front: Vec::new(),
             transient: None,
             last_mass: vec![0.0; n],
             last_volume_m3: 0.0,
@@ -1873,38 +1876,28 @@ impl FilmSolver {
         (lanes, rmax)
     }
 
-    /// The θ-faces j + ½ of column of cells j: the next column's index, and the slices of
-    /// u on both sides, the Poiseuille conductances and the Couette terms.
-    #[inline(always)]
-    fn theta_faces_of_column(&self, j: usize) -> (usize, [&[f64]; 4]) {
-        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
-        let jp = if j + 1 == nc { 0 } else { j + 1 };
-        let (this, next) = (j * nz..(j + 1) * nz, jp * nz..(jp + 1) * nz);
-        let faces = [
-            &self.u[this.clone()],
-            &self.u[next],
-            &self.flow.t_th[this.clone()],
-            &self.flow.a_th[this],
-        ];
-        (jp, faces)
-    }
-
     /// The residual scale of [`Self::residual_into`] alone (the same value: a largest element
-    /// does not depend on the order it is taken in), without the residual.
-    pub(super) fn residual_scale(&self) -> f64 {
+    /// does not depend on the order it is taken in), without the residual, from the flow
+    /// coefficients `flow` (the current gap's, either copy).
+    pub(super) fn residual_scale_from(&self, flow: &FlowCoefficients) -> f64 {
         let (nz, nc) = (self.nz, self.problem.grid.n_circ);
         let u = &self.u;
         let mut lanes = MaxLanes::default();
         let pp = |x: f64| x.max(0.0);
         for j in 0..nc {
-            let (_, [uc, ud, tt, aa]) = self.theta_faces_of_column(j);
+            let jp = if j + 1 == nc { 0 } else { j + 1 };
+            let (uc, ud) = (&u[j * nz..(j + 1) * nz], &u[jp * nz..(jp + 1) * nz]);
+            let (tt, aa) = (
+                &flow.t_th[j * nz..(j + 1) * nz],
+                &flow.a_th[j * nz..(j + 1) * nz],
+            );
             for k in 0..nz {
                 lanes.push(k, tt[k] * pp(uc[k]).max(pp(ud[k])) + aa[k]);
             }
         }
         if let Some(tr) = &self.transient {
             let beta = self.storage_coefficient(tr.dt_s);
-            for (c, &ht) in self.flow.ht_cell[..u.len()].iter().enumerate() {
+            for (c, &ht) in flow.ht_cell[..u.len()].iter().enumerate() {
                 lanes.push(c, beta * ht);
             }
         }

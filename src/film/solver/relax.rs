@@ -75,8 +75,27 @@ impl FilmSolver {
             return 0;
         }
         // The scale and the residuals of the front cells alone: the same values and so the
-        // same queue as a whole residual pass, for about a third of its cost.
-        let limit = threshold * self.residual_scale();
+        // same queue as a whole residual pass, for about a third of its cost. The scale is
+        // worked out on the pool's other core (from its copy of the coefficients) while this
+        // one finds the front cells and their residuals (the two were a third of a
+        // relaxation's time, BENCHMARKS.md session 32).
+        let mut mask = std::mem::take(&mut self.relax_side);
+        let mut front = std::mem::take(&mut self.relax_front);
+        front.clear();
+        let this = &*self;
+        let nz = self.nz;
+        let ((), scale) = super::beside(
+            || {
+                this.for_front_cells(&mut mask, nz <= 64, |c| {
+                    if !this.is_supply[c] {
+                        front.push((c, this.cell_residual(c)));
+                    }
+                })
+            },
+            || this.residual_scale_from(this.helper_flow()),
+        );
+        self.relax_side = mask;
+        let limit = threshold * scale;
         let (nz, nc) = (self.nz, self.problem.grid.n_circ);
         let n = nz * nc;
         let (beta, a0) = match &self.transient {
@@ -89,14 +108,13 @@ impl FilmSolver {
         queued.resize(n, false);
         let mut queue = std::mem::take(&mut self.relax_queue);
         queue.clear();
-        let mut mask = std::mem::take(&mut self.relax_side);
-        self.for_front_cells(&mut mask, nz <= 64, |c| {
-            if !self.is_supply[c] && self.cell_residual(c).abs() > limit {
+        for &(c, r) in &front {
+            if r.abs() > limit {
                 queued[c] = true;
                 queue.push_back(c);
             }
-        });
-        self.relax_side = mask;
+        }
+        self.relax_front = front;
         let pp = |x: f64| x.max(0.0);
         let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
         let terms = |s: &Self, c: usize| s.local_balance(c, beta * a0);
@@ -246,7 +264,11 @@ mod tests {
                     }
                     film.impose_supply();
                     let (_, scale) = film.residual();
-                    assert_eq!(film.residual_scale().to_bits(), scale.to_bits(), "{what}");
+                    assert_eq!(
+                        film.residual_scale_from(&film.flow).to_bits(),
+                        scale.to_bits(),
+                        "{what}"
+                    );
                     for cell in 0..film.u.len() {
                         assert_eq!(
                             film.cell_residual(cell).to_bits(),
