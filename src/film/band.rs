@@ -1628,20 +1628,24 @@ mod tests {
                     "{nz}x{nc}: none seen"
                 );
                 // And the substitutions, for one right-hand side and for three.
-                let n = nz * nc;
-                let mut s = 11;
-                let b: Vec<f64> = (0..3 * n).map(|_| lcg(&mut s) - 0.5).collect();
-                for k in [1, 3] {
-                    let (mut x1, mut x2) = (b[..k * n].to_vec(), b[..k * n].to_vec());
-                    sized.solve_many(&mut x1, k);
-                    general.solve_many(&mut x2, k);
-                    let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-                    assert!(
-                        bits(&x1) == bits(&x2),
-                        "{nz}x{nc}, {cavitated:?}, groove {groove:?}: {k} solves differ"
-                    );
-                }
+                let what = format!("{nz}x{nc}, {cavitated:?}, groove {groove:?}");
+                assert_same_solves(&sized, &general, 11, &what);
             }
+        }
+    }
+
+    /// Two factorizations of the same matrix solve random right-hand sides (one, and three
+    /// at once; from `seed`) to the same bits.
+    fn assert_same_solves(a: &BandLu, b: &BandLu, seed: u64, what: &str) {
+        let n = a.dim();
+        let mut s = seed;
+        let rhs: Vec<f64> = (0..3 * n).map(|_| lcg(&mut s) - 0.5).collect();
+        let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        for k in [1, 3] {
+            let (mut x1, mut x2) = (rhs[..k * n].to_vec(), rhs[..k * n].to_vec());
+            a.solve_many(&mut x1, k);
+            b.solve_many(&mut x2, k);
+            assert!(bits(&x1) == bits(&x2), "{what}: {k} solves differ");
         }
     }
 
@@ -1690,18 +1694,11 @@ mod tests {
                 assert_eq!(TRIVIAL_PIVOTS.with(|t| t.get()) - before, taken);
                 let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                 assert_eq!(bits(&with.inv_pivot), bits(&without.inv_pivot));
+                let what = format!("{nz}x{nc}, {cavitated:?}, groove {groove:?}");
+                assert_same_solves(&with, &without, 17, &what);
                 let n = nz * nc;
                 let mut s = 17;
-                let b: Vec<f64> = (0..3 * n).map(|_| lcg(&mut s) - 0.5).collect();
-                for k in [1, 3] {
-                    let (mut x1, mut x2) = (b[..k * n].to_vec(), b[..k * n].to_vec());
-                    with.solve_many(&mut x1, k);
-                    without.solve_many(&mut x2, k);
-                    assert!(
-                        bits(&x1) == bits(&x2),
-                        "{nz}x{nc}, {cavitated:?}, groove {groove:?}: {k} solves differ"
-                    );
-                }
+                let b: Vec<f64> = (0..n).map(|_| lcg(&mut s) - 0.5).collect();
                 let r = residual(
                     &pattern,
                     &v,

@@ -3422,6 +3422,20 @@ mod tests {
 
     /// The representative bearing on 8 × 64 (its mirror half, or the full grid) solved steady
     /// at ε = (0.3, −0.6), and its clearance.
+    /// A workspace on the representative bearing's 6 × 36 grid (default settings) and its
+    /// clearance, m.
+    fn small_film() -> (FilmSolver, f64) {
+        let prob = FilmProblem::representative_main_bearing(Grid {
+            n_axial: 6,
+            n_circ: 36,
+        });
+        let c = prob.geometry.clearance_m;
+        (
+            FilmSolver::with_problem(prob, FilmSettings::default()).unwrap(),
+            c,
+        )
+    }
+
     pub(crate) fn solved_film(mirror: bool) -> (FilmSolver, f64) {
         let p = FilmProblem::representative_main_bearing(Grid {
             n_axial: 8,
@@ -3584,13 +3598,10 @@ mod tests {
         // core's own copy of the gap's coefficients: it must be the calling core's, bit for
         // bit, for aligned and tilted states and on the mirror half and the full grid, and
         // must stop being used once the gap moves on without it.
-        let prob = FilmProblem::representative_main_bearing(Grid {
-            n_axial: 6,
-            n_circ: 36,
-        });
-        let c = prob.geometry.clearance_m;
+        let (mut s, c) = small_film();
         let bits = |f: &FlowCoefficients| {
             [
+                &f.h_cell,
                 &f.ht_cell,
                 &f.dht_cell,
                 &f.t_th,
@@ -3607,7 +3618,6 @@ mod tests {
             .build()
             .unwrap();
         pool.install(|| {
-            let mut s = FilmSolver::with_problem(prob, FilmSettings::default()).unwrap();
             let aligned = JournalState::at(0.6 * c, -0.7 * c);
             let tilted = JournalState {
                 tilt_x: 2e-4,
@@ -3640,12 +3650,7 @@ mod tests {
     fn an_aligned_rigid_gap_is_looked_up_per_column_to_the_same_bits() {
         // The per-column shortcut of update_geometry against the per-cell loop, which a tilt
         // too small to change any gap (1e-300 · z rounds away) selects.
-        let prob = FilmProblem::representative_main_bearing(Grid {
-            n_axial: 6,
-            n_circ: 36,
-        });
-        let c = prob.geometry.clearance_m;
-        let mut s = FilmSolver::with_problem(prob, FilmSettings::default()).unwrap();
+        let (mut s, c) = small_film();
         let aligned = JournalState::at(0.6 * c, -0.7 * c);
         let arrays = |s: &FilmSolver| {
             [

@@ -194,7 +194,7 @@ impl FilmSolver {
                 let (((scale, rmax), load), (scale_b, rmax_b)) = super::beside(
                     || {
                         let r = this.residual_columns_into(&this.flow, head, 0..split);
-                        let load = this.load_over(0..nc, [0.0; 4], |c| {
+                        let load = this.load_with(|c| {
                             pressures[c] = this.pressure_of(c);
                             pressures[c]
                         });
@@ -358,23 +358,18 @@ impl FilmSolver {
     /// u and geometry (N, N·m; the moment ∬ z·dF about the mid-plane, as
     /// [`FilmSolution::moment_nm`]).
     fn total_load(&self) -> [f64; 4] {
-        let nc = self.problem.grid.n_circ;
-        self.load_over(0..nc, [0.0; 4], |c| self.pressure_of(c))
+        self.load_with(|c| self.pressure_of(c))
     }
 
-    /// [`Self::total_load`]'s sums continued from `f` over columns of cells `columns`, with
-    /// the pressure of cell c (Pa) from `pressure` (called once per cell, in order).
-    fn load_over(
-        &self,
-        columns: std::ops::Range<usize>,
-        mut f: [f64; 4],
-        mut pressure: impl FnMut(usize) -> f64,
-    ) -> [f64; 4] {
-        let nz = self.nz;
+    /// [`Self::total_load`] with the pressure of cell c (Pa) from `pressure`, called once per
+    /// cell in order (the bordered step keeps them as it goes).
+    fn load_with(&self, mut pressure: impl FnMut(usize) -> f64) -> [f64; 4] {
+        let (nz, nc) = (self.nz, self.problem.grid.n_circ);
         let da = self.cell_area_m2();
         // (Zero asperity terms add nothing: each sum below stays as it is, bit for bit.)
         let contact = self.surface.sigma_m() > 0.0 && !self.asperity_zero;
-        for j in columns {
+        let mut f = [0.0; 4];
+        for j in 0..nc {
             let (cc, sc) = (self.cos_c[j], self.sin_c[j]);
             for k in 0..nz {
                 let cell = j * nz + k;
