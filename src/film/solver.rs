@@ -66,7 +66,9 @@ pub struct FilmSettings {
     /// iteration (src/film/solver/relax.rs). The same converged films to the step tolerances.
     /// One bearing at 24 × 240 over a cycle: 14 % fewer factorizations at 1° steps, 27 % at 4°.
     /// The crank train at 12 × 120, 4°: 32 % fewer Newton iterations and 21 % fewer
-    /// factorizations (BENCHMARKS.md session 19).
+    /// factorizations (BENCHMARKS.md session 19). The threshold after the predictor is chosen
+    /// by trials as the film goes (src/film/solver/relax.rs): 24 × 240 at 1°, 13 % fewer
+    /// factorizations again (session 33).
     pub relax_fronts: bool,
 }
 
@@ -405,6 +407,8 @@ pub struct FilmSolver {
     relax_side: Vec<u64>,
     /// The front cells and their residuals when a relaxation starts.
     relax_front: Vec<(usize, f64)>,
+    /// The threshold of the relaxation after the step predictor, chosen by trials.
+    predictor_relax: relax::PredictorRelaxTuning,
     /// Backward-Euler storage term, when the film is solved as one step of a transient.
     transient: Option<Transient>,
     /// θ·h_T/c per cell and the stored volume (m³, outside the feed) of the last successful
@@ -918,6 +922,7 @@ impl FilmSolver {
             relax_queue: std::collections::VecDeque::new(),
             relax_side: Vec::new(),
             relax_front: Vec::new(),
+            predictor_relax: Default::default(),
             transient: None,
             last_mass: vec![0.0; n],
             last_volume_m3: 0.0,

@@ -403,8 +403,10 @@ pub fn default_optimization_study() -> String {
 /// converged answers within the step tolerances, reached in fewer iterations); 10: no
 /// asperity load in cells 15σ or more from contact, the coefficient table's cubics evaluated
 /// by Horner's rule (session 26: asperity loads below 1e-45 Pa are now zero, every other
-/// answer within 1e-10 relative, round-off).
-pub const MODEL_REVISION: u32 = 10;
+/// answer within 1e-10 relative, round-off); 11: the front relaxation after the step
+/// predictor chooses its threshold by trials (session 33: converged answers within the step
+/// tolerances, reached in fewer iterations at fine grids and short steps).
+pub const MODEL_REVISION: u32 = 11;
 
 /// What decides one evaluation besides the design and the grid and step: hashed by
 /// [`Study::model_key`].

@@ -27,13 +27,49 @@ use super::{FilmSolver, JM, JP, KAPPA, KP, NONE};
 /// steps), the crank train (12 × 120, 4°) and a load rotating at half the journal speed
 /// (8 × 64, 8°; the film collapses into the asperities). 1e-4 took more iterations.
 const AFTER_UPDATE: f64 = 1e-5;
-/// The same after the step predictor (extrapolated film), where the residual is large over
-/// every moving front. Factorizations per cycle (1° synthetic / 4° synthetic / half-speed
-/// load; no relaxation: 2380 / 1061 / 302), measured relaxing every cell with a large
-/// residual: 1652 / 655 / 357 with 1e-3, 1832 / 665 / 291 with 1e-2. Below 1e-2 the
-/// predictor's smooth error is relaxed too, and the collapsed film of the half-speed load then
-/// takes more iterations (BENCHMARKS.md session 19).
-const AFTER_PREDICTOR: f64 = 1e-2;
+/// The thresholds the relaxation after the step predictor (extrapolated film) chooses from,
+/// largest first ([`PredictorRelaxTuning`]). Which is best depends on the film and the step:
+/// cells left on the wrong branch by each, means over a cycle (session 33): 24 × 240 at 1°
+/// 19.4 / 13.7 / 11.0 (none: 16.8), at 4° 69.9 / 64.2 / 72.4, 12 × 120 at 4° 13.4 / 15.0 /
+/// 19.3, 6 × 60 at 1° 0.69 / 0.71 / 1.06; and the best of the three step by step is better
+/// than any one throughout (8.1, 47, 9.0 and 0.32). 1e-2 alone was the setting until then
+/// (BENCHMARKS.md session 19, when every cell with a large residual was relaxed).
+const AFTER_PREDICTOR: [f64; 3] = [1e-2, 1e-3, 1e-4];
+/// Steps between two trials of every threshold of [`AFTER_PREDICTOR`].
+const TRIAL_EVERY: usize = 16;
+/// Weight of the latest trial in the thresholds' scores (a moving average over about four
+/// trials, so that the choice follows the engine cycle's phases).
+const TRIAL_WEIGHT: f64 = 0.25;
+
+/// How the relaxation after the step predictor picks its threshold from [`AFTER_PREDICTOR`]:
+/// every [`TRIAL_EVERY`] steps it relaxes the predicted film at each of them, keeps the
+/// branches each left, and once the step has converged scores each by the cells it left on
+/// the wrong branch (a front cell the relaxation moves the wrong way costs the Newton
+/// iteration what a misplaced front does, an iteration or more). The steps in between use the
+/// threshold with the lowest score. Deterministic: the choice depends only on the films the
+/// workspace has solved. The iteration's path changes, not its converged films.
+#[derive(Clone, Debug, Default)]
+pub(super) struct PredictorRelaxTuning {
+    /// Moving average of the wrong-branch cells per threshold (`None` before a trial).
+    score: Option<[f64; 3]>,
+    /// The threshold in use (index into [`AFTER_PREDICTOR`]).
+    current: usize,
+    /// Steps until the next trial.
+    countdown: usize,
+    /// The running step's trial: each threshold's branches (bit c % 64 of word c / 64: cell c
+    /// pressurised), until the step converges.
+    trial: Option<[Vec<u64>; 3]>,
+}
+
+/// The branches of `u` as bits (bit c % 64 of word c / 64 set: cell c pressurised).
+fn branch_bits(u: &[f64], bits: &mut Vec<u64>) {
+    bits.clear();
+    bits.extend(u.chunks(64).map(|w| {
+        w.iter()
+            .enumerate()
+            .fold(0u64, |m, (k, &x)| m | (u64::from(x >= 0.0) << k))
+    }));
+}
 
 /// Newton updates per bearing step that are followed by a relaxation. A front is carried
 /// early in the step. Later, once the forces balance, the crank train iterates the films in
@@ -45,12 +81,67 @@ const AFTER_PREDICTOR: f64 = 1e-2;
 pub(super) const UPDATES_RELAXED: usize = 3;
 
 impl FilmSolver {
-    /// [`Self::relax_fronts`] after the step predictor, when the settings ask for it.
+    /// [`Self::relax_fronts`] after the step predictor, when the settings ask for it, at the
+    /// threshold [`PredictorRelaxTuning`] chooses (at each of them in a trial step).
     pub(super) fn relax_after_predictor(&mut self) {
-        if self.settings.relax_fronts {
-            let n = self.u.len();
-            self.relax_fronts(AFTER_PREDICTOR, n);
+        if !self.settings.relax_fronts {
+            return;
         }
+        let n = self.u.len();
+        let mut tuning = std::mem::take(&mut self.predictor_relax);
+        if tuning.countdown > 0 {
+            tuning.countdown -= 1;
+            tuning.trial = None;
+            self.relax_fronts(AFTER_PREDICTOR[tuning.current], n);
+        } else {
+            tuning.countdown = TRIAL_EVERY - 1;
+            let predicted = self.u.clone();
+            let mut kept = Vec::new();
+            let mut trial: [Vec<u64>; 3] = Default::default();
+            for (i, (&threshold, bits)) in AFTER_PREDICTOR.iter().zip(&mut trial).enumerate() {
+                self.u.copy_from_slice(&predicted);
+                self.relax_fronts(threshold, n);
+                branch_bits(&self.u, bits);
+                if i == tuning.current {
+                    kept = self.u.clone();
+                }
+            }
+            self.u = kept;
+            tuning.trial = Some(trial);
+        }
+        self.predictor_relax = tuning;
+    }
+
+    /// Scores the running step's trial of the predictor's relaxation thresholds against its
+    /// converged film (the current one), and chooses the threshold for the next steps.
+    pub(super) fn score_predictor_trial(&mut self) {
+        let Some(trial) = self.predictor_relax.trial.take() else {
+            return;
+        };
+        let mut now = Vec::new();
+        branch_bits(&self.u, &mut now);
+        if trial.iter().any(|b| b.len() != now.len()) {
+            return;
+        }
+        let wrong = trial.map(|b| {
+            b.iter()
+                .zip(&now)
+                .map(|(a, c)| (a ^ c).count_ones())
+                .sum::<u32>() as f64
+        });
+        let tuning = &mut self.predictor_relax;
+        let score = match tuning.score {
+            Some(s) => std::array::from_fn(|i| s[i] + TRIAL_WEIGHT * (wrong[i] - s[i])),
+            None => wrong,
+        };
+        tuning.score = Some(score);
+        // The lowest score; on a tie the larger threshold (fewer local solves).
+        tuning.current = (0..3).fold(0, |best, i| if score[i] < score[best] { i } else { best });
+    }
+
+    /// Drops the running step's trial (the step failed or was abandoned).
+    pub(super) fn drop_predictor_trial(&mut self) {
+        self.predictor_relax.trial = None;
     }
 
     /// [`Self::relax_fronts`] after a Newton update that changed the branch of `flips` cells,
@@ -288,6 +379,79 @@ mod tests {
                 film.accept_step();
             }
         }
+    }
+
+    /// A trial of the predictor's relaxation thresholds leaves the film the threshold in use
+    /// leaves by itself (to the bit: the trial changes which threshold later steps use, not
+    /// the step it runs in), and keeps each threshold's branches; a step that fails drops them.
+    #[test]
+    fn a_trial_step_leaves_the_film_of_the_threshold_in_use() {
+        for current in 0..3 {
+            let (mut film, _) = solved_film(true);
+            for (i, u) in film.u.iter_mut().enumerate() {
+                *u += 0.3 * ((i as f64) * 0.37).sin() - 0.05;
+            }
+            film.impose_supply();
+            let predicted = film.u.clone();
+            film.predictor_relax.current = current;
+            film.predictor_relax.countdown = 1;
+            film.relax_after_predictor();
+            let alone = film.u.clone();
+            assert!(film.predictor_relax.trial.is_none());
+            assert_eq!(film.predictor_relax.countdown, 0);
+            assert_ne!(alone, predicted, "the relaxation moved nothing");
+            film.u.copy_from_slice(&predicted);
+            film.relax_after_predictor();
+            let bits = |u: &[f64]| u.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&film.u), bits(&alone), "threshold {current}");
+            assert_eq!(film.predictor_relax.countdown, TRIAL_EVERY - 1);
+            let trial = film.predictor_relax.trial.clone().expect("a trial");
+            let mut own = Vec::new();
+            branch_bits(&alone, &mut own);
+            assert_eq!(trial[current], own);
+            // The three thresholds relax different sets of cells here.
+            assert!(trial[0] != trial[1] || trial[1] != trial[2]);
+            film.drop_predictor_trial();
+            assert!(film.predictor_relax.trial.is_none());
+        }
+    }
+
+    /// The scores count each threshold's cells on the other branch than the converged film,
+    /// averaged over trials, and the lowest chooses (the larger threshold on a tie).
+    #[test]
+    fn the_threshold_with_the_fewest_wrong_cells_is_chosen() {
+        let (mut film, _) = solved_film(true);
+        let mut converged = Vec::new();
+        branch_bits(&film.u, &mut converged);
+        let n = film.u.len();
+        // `wrong[i]` cells flipped against the converged film, spread over the words.
+        let trial_with = |wrong: [usize; 3]| {
+            wrong.map(|k| {
+                let mut b = converged.clone();
+                for c in (0..n).step_by(7).take(k) {
+                    b[c / 64] ^= 1 << (c % 64);
+                }
+                b
+            })
+        };
+        let score = |film: &mut FilmSolver, wrong: [usize; 3]| {
+            film.predictor_relax.trial = Some(trial_with(wrong));
+            film.score_predictor_trial();
+            assert!(film.predictor_relax.trial.is_none());
+            (
+                film.predictor_relax.score.unwrap(),
+                film.predictor_relax.current,
+            )
+        };
+        assert_eq!(score(&mut film, [5, 2, 3]), ([5.0, 2.0, 3.0], 1));
+        // One trial that favours the smallest threshold moves each score a quarter of the way.
+        let (s, current) = score(&mut film, [9, 10, 0]);
+        assert_eq!(s, [6.0, 4.0, 2.25]);
+        assert_eq!(current, 2);
+        // Ties go to the larger threshold.
+        film.predictor_relax.score = None;
+        assert_eq!(score(&mut film, [4, 4, 4]).1, 0);
+        assert_eq!(score(&mut film, [6, 1, 1]).1, 1);
     }
 
     /// The front cells by columns' masks are `at_front`'s, in the same order, on the mirror

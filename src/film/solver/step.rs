@@ -120,6 +120,7 @@ impl FilmSolver {
         let result = self.bordered_iterations(load_n, guess, inertia, force_scale, settings);
         self.in_step = false;
         if result.is_err() {
+            self.drop_predictor_trial();
             if let Some(tr) = &self.transient {
                 self.u.copy_from_slice(&tr.u_accepted);
             }
@@ -487,6 +488,7 @@ impl FilmSolver {
     ) -> Result<StepOutcome, FilmError> {
         let _t = Trace::new("step_outputs", self.u.len());
         let n = self.u.len();
+        self.score_predictor_trial();
         self.has_warm_start = true;
         let full = self.settings.friction_and_flows;
         let mut solution = self.outputs_to(&s, iterations, film_residual, full, pressures)?;
@@ -745,6 +747,7 @@ impl FilmSolver {
         outputs: bool,
     ) -> Result<FilmSolution, FilmError> {
         let n = self.u.len();
+        self.score_predictor_trial();
         self.in_step = false;
         self.coupled_evaluated = false;
         self.coupled_start = None;
@@ -776,6 +779,7 @@ impl FilmSolver {
     /// Abandons the step: the film goes back to the last accepted level, and the next solve
     /// starts as the step's first would have.
     pub fn coupled_step_abandon(&mut self) {
+        self.drop_predictor_trial();
         self.in_step = false;
         self.coupled_evaluated = false;
         if let Some((tangent_state, fresh)) = self.coupled_start.take() {
