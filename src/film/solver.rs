@@ -301,6 +301,15 @@ impl FlowCoefficients {
         self.dt_z.resize(axial_faces, 0.0);
     }
 
+    /// The derivatives' arrays (of the gap's expected value and of the conductances) copied
+    /// from `other`, a copy of the same gap's.
+    fn derivatives_from(&mut self, other: &Self) {
+        self.dht_cell.copy_from_slice(&other.dht_cell);
+        self.dt_th.copy_from_slice(&other.dt_th);
+        self.da_th.copy_from_slice(&other.da_th);
+        self.dt_z.copy_from_slice(&other.dt_z);
+    }
+
     /// Sized as `other`.
     fn resize_like(&mut self, other: &Self) {
         self.resize(other.t_th.len(), other.t_z.len());
@@ -1478,7 +1487,7 @@ impl FilmSolver {
         }
         let mut flow = std::mem::take(&mut self.flow);
         let mut cells = self.take_gap_cells();
-        let gap = self.gap_into(st, &mut flow, Some(&mut cells));
+        let gap = self.gap_into(st, &mut flow, Some(&mut cells), true);
         self.flow = flow;
         self.finish_geometry(cells, gap)
     }
@@ -1513,17 +1522,22 @@ impl FilmSolver {
         let (gap, ()) = beside(
             || {
                 also(&mut u);
-                this.gap_into(st, &mut flow, Some(&mut cells))
+                this.gap_into(st, &mut flow, Some(&mut cells), false)
             },
             || {
-                this.gap_into(st, &mut flow_beside, None);
+                this.gap_into(st, &mut flow_beside, None, true);
             },
         );
         self.u = u;
         self.flow = flow;
         self.flow_beside = flow_beside;
         let done = self.finish_geometry(cells, gap);
-        self.flow_beside_current = done.is_ok();
+        if done.is_ok() {
+            self.flow_beside_current = true;
+        } else {
+            // The calling core's copy is whole again for whatever reads it next.
+            self.flow.derivatives_from(&self.flow_beside);
+        }
         done
     }
 
@@ -1574,6 +1588,7 @@ impl FilmSolver {
         st: &JournalState,
         flow: &mut FlowCoefficients,
         mut cells: Option<&mut GapCells>,
+        derivatives: bool,
     ) -> (f64, bool) {
         let g = self.problem.geometry;
         let (nz, nc) = (self.nz, self.problem.grid.n_circ);
@@ -1648,20 +1663,27 @@ impl FilmSolver {
                     }
                 }
                 ht_cell[cells_j.clone()].fill(ht);
-                dht_cell[cells_j.clone()].fill(dht);
                 t_th[cells_j.clone()].fill(kx * t_scale);
                 a_th[cells_j.clone()].fill(s_speed * d_zeta * hc);
-                dt_th[cells_j.clone()].fill(dkx * t_scale);
-                da_th[cells_j].fill(s_speed * d_zeta * dhc);
                 let faces = j * (nz + 1)..(j + 1) * (nz + 1);
-                let (tz, dtz) = (&mut t_z[faces.clone()], &mut dt_z[faces]);
-                for ((t, dt), &edge) in tz.iter_mut().zip(dtz.iter_mut()).zip(&edge_factor) {
+                let tz = &mut t_z[faces.clone()];
+                for (t, &edge) in tz.iter_mut().zip(&edge_factor) {
                     *t = edge * kz * z_ratio;
-                    *dt = edge * dkz * z_ratio;
                 }
                 if mirror_face {
                     tz[nz] = 0.0;
-                    dtz[nz] = 0.0;
+                }
+                if derivatives {
+                    dht_cell[cells_j.clone()].fill(dht);
+                    dt_th[cells_j.clone()].fill(dkx * t_scale);
+                    da_th[cells_j].fill(s_speed * d_zeta * dhc);
+                    let dtz = &mut dt_z[faces];
+                    for (dt, &edge) in dtz.iter_mut().zip(&edge_factor) {
+                        *dt = edge * dkz * z_ratio;
+                    }
+                    if mirror_face {
+                        dtz[nz] = 0.0;
+                    }
                 }
             }
             return (h_min, all_zero);
@@ -1690,7 +1712,8 @@ impl FilmSolver {
                     all_zero &= a.is_zero();
                     cl.asperity[idx] = a;
                 }
-                (ht_cell[idx], dht_cell[idx]) = table.expected_gap(h);
+                let dht;
+                (ht_cell[idx], dht) = table.expected_gap(h);
                 h_min = h_min.min(h);
                 // θ-face j+½: deformation interpolated from the two cells.
                 let dface = delta.map_or(0.0, |d| 0.5 * (d[idx] + d[jp * nz + k]));
@@ -1698,8 +1721,11 @@ impl FilmSolver {
                 let (kx, dkx, hc, dhc) = table.theta_face(hf);
                 t_th[idx] = kx * t_scale;
                 a_th[idx] = s_speed * d_zeta * hc;
-                dt_th[idx] = dkx * t_scale;
-                da_th[idx] = s_speed * d_zeta * dhc;
+                if derivatives {
+                    dht_cell[idx] = dht;
+                    dt_th[idx] = dkx * t_scale;
+                    da_th[idx] = s_speed * d_zeta * dhc;
+                }
             }
             for (kf, &z) in z_f.iter().enumerate() {
                 let idx = j * (nz + 1) + kf;
@@ -1709,7 +1735,9 @@ impl FilmSolver {
                     // carries t_z or dt_z, so this is the whole boundary condition. The full
                     // grid's interior-face value is kept for the odd system.
                     t_z[idx] = 0.0;
-                    dt_z[idx] = 0.0;
+                    if derivatives {
+                        dt_z[idx] = 0.0;
+                    }
                     if let Some(cl) = cells.as_deref_mut() {
                         let hf = gap(cc, sc, z) + delta.map_or(0.0, |d| d[j * nz + nz - 1]);
                         cl.t_mid[j] = table.axial_face(hf).0 * z_ratio;
@@ -1730,7 +1758,9 @@ impl FilmSolver {
                 let (kz, dkz) = table.axial_face(hf);
                 let edge = edge * z_face_factor[kf];
                 t_z[idx] = edge * kz * z_ratio;
-                dt_z[idx] = edge * dkz * z_ratio;
+                if derivatives {
+                    dt_z[idx] = edge * dkz * z_ratio;
+                }
             }
         }
         (h_min, all_zero)
@@ -3600,9 +3630,9 @@ mod tests {
     #[test]
     fn the_other_cores_flow_coefficients_are_the_callers_to_the_bit() {
         // What the Jacobian and the state derivatives read on the pool's second core is that
-        // core's own copy of the gap's coefficients: it must be the calling core's, bit for
-        // bit, for aligned and tilted states and on the mirror half and the full grid, and
-        // must stop being used once the gap moves on without it.
+        // core's own copy of the gap's coefficients: it must be what the whole update on the
+        // calling core gives, bit for bit, for aligned and tilted states and on the mirror
+        // half and the full grid, and must stop being used once the gap moves on without it.
         let (mut s, c) = small_film();
         let bits = |f: &FlowCoefficients| {
             [
@@ -3640,12 +3670,19 @@ mod tests {
                 })
                 .unwrap();
                 assert!(s.flow_beside_current);
-                assert_eq!(bits(&s.flow_beside), bits(&s.flow));
                 assert!(std::ptr::eq(s.helper_flow(), &s.flow_beside));
                 assert!(s.u.iter().all(|&x| x >= 1.0), "the film was not moved");
+                let (beside, caller) = (bits(&s.flow_beside), bits(&s.flow));
                 s.update_geometry(&st).unwrap();
                 assert!(!s.flow_beside_current);
                 assert!(std::ptr::eq(s.helper_flow(), &s.flow));
+                let whole = bits(&s.flow);
+                assert_eq!(beside, whole);
+                // The calling core's copy has what it reads itself (the gap, the expected
+                // gap, the conductances), not the derivatives, which only the helper reads.
+                for i in [0, 1, 3, 5, 7] {
+                    assert_eq!(caller[i], whole[i], "array {i}");
+                }
             }
             assert_eq!(moved, 3);
         });
