@@ -416,6 +416,11 @@ pub struct FilmSolver {
     relax_side: Vec<u64>,
     /// The front cells and their residuals when a relaxation starts.
     relax_front: Vec<(usize, f64)>,
+    /// The residuals a relaxation knows, each valid where its stamp is the call's number
+    /// (`relax_calls`, counted on).
+    relax_known: Vec<f64>,
+    relax_stamp: Vec<u32>,
+    relax_calls: u32,
     /// The threshold of the relaxation after the step predictor, chosen by trials.
     predictor_relax: relax::PredictorRelaxTuning,
     /// Backward-Euler storage term, when the film is solved as one step of a transient.
@@ -931,6 +936,9 @@ impl FilmSolver {
             relax_queue: std::collections::VecDeque::new(),
             relax_side: Vec::new(),
             relax_front: Vec::new(),
+            relax_known: Vec::new(),
+            relax_stamp: Vec::new(),
+            relax_calls: 0,
             predictor_relax: Default::default(),
             transient: None,
             last_mass: vec![0.0; n],

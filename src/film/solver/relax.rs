@@ -199,7 +199,25 @@ impl FilmSolver {
         queued.resize(n, false);
         let mut queue = std::mem::take(&mut self.relax_queue);
         queue.clear();
+        // The residuals this call knows (cell c's in `known[c]` when `stamp[c]` is this call's
+        // number), kept up to date as neighbours move: a change of u_c changes a neighbour's
+        // residual by one coupling term times the change of p(u_c) or θ(u_c), a few loads
+        // against the twenty of its local balance anew (four of those per local solve were
+        // most of a relaxation's time, and the relaxation after the predictor does up to a
+        // thousand solves at its smallest threshold).
+        let mut known = std::mem::take(&mut self.relax_known);
+        let mut stamp = std::mem::take(&mut self.relax_stamp);
+        known.resize(n, 0.0);
+        stamp.resize(n, 0);
+        self.relax_calls = self.relax_calls.wrapping_add(1);
+        if self.relax_calls == 0 {
+            stamp.fill(0);
+            self.relax_calls = 1;
+        }
+        let call = self.relax_calls;
         for &(c, r) in &front {
+            known[c] = r;
+            stamp[c] = call;
             if r.abs() > limit {
                 queued[c] = true;
                 queue.push_back(c);
@@ -233,13 +251,41 @@ impl FilmSolver {
                 flips += 1;
             }
             self.u[c] = new;
+            known[c] = 0.0;
+            stamp[c] = call;
+            // What the neighbours' balances hold of u_c (see `local_balance`): the θ-face
+            // terms downstream (t_th and a_th of c's own face) and upstream (the neighbour's
+            // face), the axial faces' conductances between the two rows.
+            let (dp, dth) = (pp(new) - pp(old), th(new) - th(old));
+            let j = self.cell_column[c] as usize;
+            let face = j * (nz + 1) + (c - j * nz);
             let near = self.pattern.neighbours[c];
-            for m in near[JM..=KP].iter().copied().filter(|&m| m != NONE) {
-                if queued[m] || self.is_supply[m] || !self.at_front(m) {
+            let flow = &self.flow;
+            let change = [
+                flow.t_th[near[JM].min(n - 1)] * dp,
+                flow.t_th[c] * dp + flow.a_th[c] * dth,
+                flow.t_z[face] * dp,
+                flow.t_z[face + 1] * dp,
+            ];
+            for (m, dr) in near[JM..=KP].iter().copied().zip(change) {
+                if m == NONE || self.is_supply[m] {
                     continue;
                 }
-                let (a, cc, rhs) = terms(self, m);
-                let r = a * pp(self.u[m]) + cc * th(self.u[m]) - rhs;
+                if stamp[m] == call {
+                    known[m] -= dr;
+                }
+                if queued[m] || !self.at_front(m) {
+                    continue;
+                }
+                let r = if stamp[m] == call {
+                    known[m]
+                } else {
+                    let (a, cc, rhs) = terms(self, m);
+                    let r = a * pp(self.u[m]) + cc * th(self.u[m]) - rhs;
+                    known[m] = r;
+                    stamp[m] = call;
+                    r
+                };
                 if r.abs() > limit {
                     queue.push_back(m);
                     queued[m] = true;
@@ -248,6 +294,8 @@ impl FilmSolver {
         }
         self.relax_queued = queued;
         self.relax_queue = queue;
+        self.relax_known = known;
+        self.relax_stamp = stamp;
         flips
     }
 
@@ -377,6 +425,56 @@ mod tests {
                 film.solve(&JournalState::at(e * c, -0.62 * c)).unwrap();
                 check(&mut film, what);
                 film.accept_step();
+            }
+        }
+    }
+
+    /// The residuals a relaxation keeps up to date as cells move are their local balances
+    /// anew, to round-off (each kept one has seen every change of its neighbours), in a
+    /// steady film and a BDF2 step, on the mirror half and the full grid.
+    #[test]
+    fn the_kept_residuals_are_the_local_balances_anew() {
+        for mirror in [true, false] {
+            let (mut film, c) = solved_film(mirror);
+            for transient in [false, true] {
+                if transient {
+                    film.begin_transient(2e-4).unwrap();
+                    for e in [0.35, 0.37] {
+                        film.solve(&JournalState::at(e * c, -0.62 * c)).unwrap();
+                        film.accept_step();
+                    }
+                }
+                for (i, u) in film.u.iter_mut().enumerate() {
+                    *u += 0.3 * ((i as f64) * 0.37).sin() - 0.05;
+                }
+                film.impose_supply();
+                let n = film.u.len();
+                let flips = film.relax_fronts(1e-4, n);
+                assert!(flips > 0);
+                let (_, scale) = film.residual();
+                let storage = film
+                    .transient
+                    .as_ref()
+                    .map_or(0.0, |tr| film.storage_coefficient(tr.dt_s) * tr.a0());
+                let pp = |x: f64| x.max(0.0);
+                let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
+                let mut kept = 0;
+                for cell in 0..n {
+                    if film.relax_stamp[cell] != film.relax_calls {
+                        continue;
+                    }
+                    kept += 1;
+                    let (a, cc, rhs) = film.local_balance(cell, storage);
+                    let u = film.u[cell];
+                    let r = a * pp(u) + cc * th(u) - rhs;
+                    // Sums of a few terms each updated a few times: round-off of the scale.
+                    assert!(
+                        (r - film.relax_known[cell]).abs() <= 1e-12 * scale,
+                        "mirror {mirror}, transient {transient}, cell {cell}: {r} vs {}",
+                        film.relax_known[cell]
+                    );
+                }
+                assert!(kept > 50, "{kept} residuals kept");
             }
         }
     }
