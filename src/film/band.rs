@@ -163,8 +163,12 @@ impl BandLu {
             self.bottom[a * m + bottom_from..(a + 1) * m].fill(0.0);
         }
         reset(&mut self.corner, nz * nz);
-        reset(&mut self.inv_pivot, m);
-        reset(&mut self.col_max, n);
+        // Every pivot writes its inverse, and every interior column its largest entry when
+        // it is loaded: only the ring's ends, which the loop below accumulates, start at zero.
+        self.inv_pivot.resize(m, 0.0);
+        self.col_max.resize(n, 0.0);
+        self.col_max[..nz].fill(0.0);
+        self.col_max[m - nz..].fill(0.0);
         self.top.resize(n, 0);
         reset(&mut self.edge_band, 2 * nz * w);
         reset(&mut self.edge_right, 2 * nz * nz);
