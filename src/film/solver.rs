@@ -3479,6 +3479,25 @@ mod tests {
         )
     }
 
+    /// Runs `check` on `film` (solved steady, clearance `c`) as it is, then in one transient
+    /// step per name of `steps` (backward Euler first, BDF2 after), each solved at a journal a
+    /// little nearer the wall and checked before it is accepted.
+    pub(crate) fn check_steady_and_steps(
+        film: &mut FilmSolver,
+        c: f64,
+        steps: &[&str],
+        mut check: impl FnMut(&mut FilmSolver, &str),
+    ) {
+        check(film, "steady");
+        film.begin_transient(2e-4).unwrap();
+        for (i, what) in steps.iter().enumerate() {
+            let e = 0.35 + 0.02 * i as f64;
+            film.solve(&JournalState::at(e * c, -0.62 * c)).unwrap();
+            check(film, what);
+            film.accept_step();
+        }
+    }
+
     pub(crate) fn solved_film(mirror: bool) -> (FilmSolver, f64) {
         let p = FilmProblem::representative_main_bearing(Grid {
             n_axial: 8,
@@ -3531,14 +3550,7 @@ mod tests {
                 }
                 film.u = kept;
             };
-            check(&mut film, "steady");
-            film.begin_transient(2e-4).unwrap();
-            for (i, what) in ["backward Euler", "BDF2"].iter().enumerate() {
-                let e = 0.35 + 0.02 * i as f64;
-                film.solve(&JournalState::at(e * c, -0.62 * c)).unwrap();
-                check(&mut film, what);
-                film.accept_step();
-            }
+            check_steady_and_steps(&mut film, c, &["backward Euler", "BDF2"], check);
             if !mirror {
                 let mut tilted = JournalState::at(0.35 * c, -0.6 * c);
                 tilted.tilt_x = 0.2 * c / film.problem.geometry.length_m;
@@ -3624,14 +3636,7 @@ mod tests {
                     assert_eq!(s.to_bits(), scale.to_bits(), "{what}, {split}");
                 }
             };
-            check(&mut film, "steady");
-            film.begin_transient(2e-4).unwrap();
-            for (i, what) in ["backward Euler", "BDF2"].iter().enumerate() {
-                let e = 0.35 + 0.02 * i as f64;
-                film.solve(&JournalState::at(e * c, -0.62 * c)).unwrap();
-                check(&mut film, what);
-                film.accept_step();
-            }
+            check_steady_and_steps(&mut film, c, &["backward Euler", "BDF2"], check);
         }
     }
 

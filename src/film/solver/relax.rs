@@ -20,7 +20,7 @@
 //! Why not everywhere: Gauss–Seidel is a poor solver of the smooth part of the error, and
 //! relaxing cells inside a zone undoes the Newton update there (see [`FilmSolver::at_front`]).
 
-use super::{FilmSolver, JM, JP, KAPPA, KP, NONE};
+use super::{FilmSolver, JM, JP, KAPPA, KM, KP, NONE};
 
 /// Cells relaxed after a Newton update: residual above this fraction of the residual scale.
 /// Tuned with [`AFTER_PREDICTOR`] on one bearing (24 × 240, synthetic diagram, 1° and 4°
@@ -226,7 +226,7 @@ impl FilmSolver {
         self.relax_front = front;
         let pp = |x: f64| x.max(0.0);
         let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
-        let terms = |s: &Self, c: usize| s.local_balance(c, beta * a0);
+        let storage = beta * a0;
         let mut flips = 0;
         let mut solves = 0;
         while let Some(c) = queue.pop_front() {
@@ -235,7 +235,7 @@ impl FilmSolver {
                 break;
             }
             solves += 1;
-            let (a, cc, rhs) = terms(self, c);
+            let (a, cc, rhs) = self.local_balance(c, storage);
             if !(a > 0.0 && cc > 0.0) {
                 continue;
             }
@@ -260,32 +260,27 @@ impl FilmSolver {
             let j = self.cell_column[c] as usize;
             let face = j * (nz + 1) + (c - j * nz);
             let near = self.pattern.neighbours[c];
-            let flow = &self.flow;
-            let change = [
-                flow.t_th[near[JM].min(n - 1)] * dp,
-                flow.t_th[c] * dp + flow.a_th[c] * dth,
-                flow.t_z[face] * dp,
-                flow.t_z[face + 1] * dp,
-            ];
-            for (m, dr) in near[JM..=KP].iter().copied().zip(change) {
+            for (d, &m) in near.iter().enumerate().take(KP + 1).skip(JM) {
                 if m == NONE || self.is_supply[m] {
                     continue;
                 }
                 if stamp[m] == call {
-                    known[m] -= dr;
+                    let flow = &self.flow;
+                    known[m] -= match d {
+                        JM => flow.t_th[m] * dp,
+                        JP => flow.t_th[c] * dp + flow.a_th[c] * dth,
+                        KM => flow.t_z[face] * dp,
+                        _ => flow.t_z[face + 1] * dp,
+                    };
                 }
                 if queued[m] || !self.at_front(m) {
                     continue;
                 }
-                let r = if stamp[m] == call {
-                    known[m]
-                } else {
-                    let (a, cc, rhs) = terms(self, m);
-                    let r = a * pp(self.u[m]) + cc * th(self.u[m]) - rhs;
-                    known[m] = r;
+                if stamp[m] != call {
+                    known[m] = self.local_residual(m, storage);
                     stamp[m] = call;
-                    r
-                };
+                }
+                let r = known[m];
                 if r.abs() > limit {
                     queue.push_back(m);
                     queued[m] = true;
@@ -346,6 +341,15 @@ impl FilmSolver {
         other(jm) || other(jp) || other(km) || other(kp) || other(nb[jm][JM]) || other(nb[jp][JP])
     }
 
+    /// Cell c's residual A·p(u_c) + C·θ(u_c) − S from its local balance
+    /// ([`Self::local_balance`], same `storage`).
+    fn local_residual(&self, c: usize, storage: f64) -> f64 {
+        let (a, cc, rhs) = self.local_balance(c, storage);
+        let u = self.u[c];
+        let th = if u < 0.0 { 1.0 + KAPPA * u } else { 1.0 };
+        a * u.max(0.0) + cc * th - rhs
+    }
+
     /// [A, C, S] of cell c's residual A·p(u_c) + C·θ(u_c) − S with its neighbours as they are
     /// now (the terms of [`FilmSolver::residual`] that hold u_c, and the rest); `storage` is
     /// the storage term's coefficient times its leading factor (0 outside a transient).
@@ -382,7 +386,7 @@ impl FilmSolver {
 
 #[cfg(test)]
 mod tests {
-    use super::super::tests::solved_film;
+    use super::super::tests::{check_steady_and_steps, solved_film};
     use super::*;
     use crate::film::{FilmProblem, FilmSettings, Grid, JournalState};
 
@@ -418,32 +422,20 @@ mod tests {
                     film.u = kept;
                 }
             };
-            check(&mut film, "steady");
-            film.begin_transient(2e-4).unwrap();
-            for (i, what) in ["backward Euler", "BDF2", "BDF2 again"].iter().enumerate() {
-                let e = 0.35 + 0.02 * i as f64;
-                film.solve(&JournalState::at(e * c, -0.62 * c)).unwrap();
-                check(&mut film, what);
-                film.accept_step();
-            }
+            let steps = ["backward Euler", "BDF2", "BDF2 again"];
+            check_steady_and_steps(&mut film, c, &steps, check);
         }
     }
 
     /// The residuals a relaxation keeps up to date as cells move are their local balances
     /// anew, to round-off (each kept one has seen every change of its neighbours), in a
-    /// steady film and a BDF2 step, on the mirror half and the full grid.
+    /// steady film and backward-Euler and BDF2 steps, on the mirror half and the full grid.
     #[test]
     fn the_kept_residuals_are_the_local_balances_anew() {
         for mirror in [true, false] {
             let (mut film, c) = solved_film(mirror);
-            for transient in [false, true] {
-                if transient {
-                    film.begin_transient(2e-4).unwrap();
-                    for e in [0.35, 0.37] {
-                        film.solve(&JournalState::at(e * c, -0.62 * c)).unwrap();
-                        film.accept_step();
-                    }
-                }
+            let check = |film: &mut FilmSolver, what: &str| {
+                let solved = film.u.clone();
                 for (i, u) in film.u.iter_mut().enumerate() {
                     *u += 0.3 * ((i as f64) * 0.37).sin() - 0.05;
                 }
@@ -456,26 +448,24 @@ mod tests {
                     .transient
                     .as_ref()
                     .map_or(0.0, |tr| film.storage_coefficient(tr.dt_s) * tr.a0());
-                let pp = |x: f64| x.max(0.0);
-                let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
                 let mut kept = 0;
                 for cell in 0..n {
                     if film.relax_stamp[cell] != film.relax_calls {
                         continue;
                     }
                     kept += 1;
-                    let (a, cc, rhs) = film.local_balance(cell, storage);
-                    let u = film.u[cell];
-                    let r = a * pp(u) + cc * th(u) - rhs;
+                    let r = film.local_residual(cell, storage);
                     // Sums of a few terms each updated a few times: round-off of the scale.
                     assert!(
                         (r - film.relax_known[cell]).abs() <= 1e-12 * scale,
-                        "mirror {mirror}, transient {transient}, cell {cell}: {r} vs {}",
+                        "mirror {mirror}, {what}, cell {cell}: {r} vs {}",
                         film.relax_known[cell]
                     );
                 }
                 assert!(kept > 50, "{kept} residuals kept");
-            }
+                film.u = solved;
+            };
+            check_steady_and_steps(&mut film, c, &["backward Euler", "BDF2"], check);
         }
     }
 
@@ -595,16 +585,13 @@ mod tests {
         let (_, scale) = film.residual();
         let tr = film.transient.as_ref().unwrap();
         let storage = film.storage_coefficient(tr.dt_s) * tr.a0();
-        let pp = |x: f64| x.max(0.0);
-        let th = |x: f64| if x < 0.0 { 1.0 + KAPPA * x } else { 1.0 };
         let (mut pressurised, mut cavitated) = (0, 0);
         for cell in 0..film.u.len() {
             if film.is_supply[cell] {
                 continue;
             }
-            let (a, cc, rhs) = film.local_balance(cell, storage);
+            let r = film.local_residual(cell, storage);
             let u = film.u[cell];
-            let r = a * pp(u) + cc * th(u) - rhs;
             assert!(
                 (r - film.res[cell]).abs() <= 1e-12 * scale,
                 "cell {cell}: {r} vs {}",
