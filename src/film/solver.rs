@@ -464,6 +464,9 @@ pub struct FilmSolver {
     res: Vec<f64>,
     values: Vec<f64>,
     rhs: Vec<f64>,
+    /// The bordered step's Newton update [a, B] (as long as `rhs`, swapped with it), kept
+    /// between steps.
+    step_update: Vec<f64>,
     x: Vec<f64>,
     lu: NumericLu<usize, f64>,
     /// The band factors, and whether they (not `lu`) hold the current factorization.
@@ -963,6 +966,7 @@ impl FilmSolver {
             res: vec![0.0; n],
             values: vec![0.0; nnz],
             rhs: vec![0.0; RHS_COLS * n],
+            step_update: Vec::new(),
             x: vec![0.0; RHS_COLS * n],
             lu: NumericLu::new(),
             band: BandLu::default(),

@@ -405,8 +405,10 @@ pub fn default_optimization_study() -> String {
 /// by Horner's rule (session 26: asperity loads below 1e-45 Pa are now zero, every other
 /// answer within 1e-10 relative, round-off); 11: the front relaxation after the step
 /// predictor chooses its threshold by trials (session 33: converged answers within the step
-/// tolerances, reached in fewer iterations at fine grids and short steps).
-pub const MODEL_REVISION: u32 = 11;
+/// tolerances, reached in fewer iterations at fine grids and short steps); 12: that
+/// relaxation over-relaxes pressurised cells by 1.3 (session 34: converged answers within the
+/// step tolerances, reached in fewer iterations at fine grids).
+pub const MODEL_REVISION: u32 = 12;
 
 /// What decides one evaluation besides the design and the grid and step: hashed by
 /// [`Study::model_key`].

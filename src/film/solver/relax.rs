@@ -35,6 +35,18 @@ const AFTER_UPDATE: f64 = 1e-5;
 /// than any one throughout (8.1, 47, 9.0 and 0.32). 1e-2 alone was the setting until then
 /// (BENCHMARKS.md session 19, when every cell with a large residual was relaxed).
 const AFTER_PREDICTOR: [f64; 3] = [1e-2, 1e-3, 1e-4];
+/// Over-relaxation factor of the relaxation after the step predictor: a pressurised cell
+/// that stays pressurised moves this multiple of the way to its local root (a cell that
+/// changes branch, or a cavitated one, goes to its root). The front cells' pressures are
+/// coupled along the front like an elliptic problem, which Gauss–Seidel smooths slowly; the
+/// factor carries them further per local solve. Factorizations per cycle (24 × 240 at 1° /
+/// 4°, 12 × 120 at 4°; the fine cycles of a run to periodicity) for 1.0 / 1.2 / 1.3 / 1.4 /
+/// 1.5: 1755 / 1698 / 1659 / 1647 / 1659, 757 / 705 / 655 / 647 / 638, 478 / 475 / 476 /
+/// 502 / 493, 1723 + 1051 / 1653 + 1031 / 1604 + 1040 / 1598 + 1035 / 1614 + 1037
+/// (BENCHMARKS.md session 34). Over-relaxing cavitated cells too was worse (1671, 687, 475).
+/// After a Newton update (threshold [`AFTER_UPDATE`]) 1.2 and 1.4 took more iterations
+/// (1992, 2086 against 1953 at 1° on 24 × 240), 0.8 no fewer: that relaxation stays plain.
+const PREDICTOR_OVER_RELAXATION: f64 = 1.3;
 /// Steps between two trials of every threshold of [`AFTER_PREDICTOR`].
 const TRIAL_EVERY: usize = 16;
 /// Weight of the latest trial in the thresholds' scores (a moving average over about four
@@ -92,7 +104,11 @@ impl FilmSolver {
         if tuning.countdown > 0 {
             tuning.countdown -= 1;
             tuning.trial = None;
-            self.relax_fronts(AFTER_PREDICTOR[tuning.current], n);
+            self.relax_fronts(
+                AFTER_PREDICTOR[tuning.current],
+                PREDICTOR_OVER_RELAXATION,
+                n,
+            );
         } else {
             tuning.countdown = TRIAL_EVERY - 1;
             let predicted = self.u.clone();
@@ -100,7 +116,7 @@ impl FilmSolver {
             let mut trial: [Vec<u64>; 3] = Default::default();
             for (i, (&threshold, bits)) in AFTER_PREDICTOR.iter().zip(&mut trial).enumerate() {
                 self.u.copy_from_slice(&predicted);
-                self.relax_fronts(threshold, n);
+                self.relax_fronts(threshold, PREDICTOR_OVER_RELAXATION, n);
                 branch_bits(&self.u, bits);
                 if i == tuning.current {
                     kept = self.u.clone();
@@ -153,15 +169,17 @@ impl FilmSolver {
         if self.settings.relax_fronts && flips > 0 && self.relax_updates_left > 0 {
             self.relax_updates_left -= 1;
             let n = self.u.len();
-            self.relax_fronts(AFTER_UPDATE, n);
+            self.relax_fronts(AFTER_UPDATE, 1.0, n);
         }
     }
 
     /// Relaxes the front cells ([`Self::at_front`]) whose residual exceeds `threshold` of the
     /// residual scale, and the front cells next to them that the change pushes beyond it, at
-    /// most `budget` local solves; returns how many cells changed branch. Leaves `res` as it
+    /// most `budget` local solves; returns how many cells changed branch. A pressurised cell
+    /// whose root is pressurised moves `omega` times the way to it (over-relaxation for
+    /// `omega` > 1; 1: to the root). Leaves `res` as it
     /// was, stale once a cell has moved (the caller recomputes it).
-    pub(super) fn relax_fronts(&mut self, threshold: f64, budget: usize) -> usize {
+    pub(super) fn relax_fronts(&mut self, threshold: f64, omega: f64, budget: usize) -> usize {
         if self.compliance.is_some() || self.fe.is_some() {
             return 0;
         }
@@ -241,17 +259,26 @@ impl FilmSolver {
             }
             // The root of A·p(u) + C·θ(u) = S: pressurised when a full film cannot take what
             // arrives, else cavitated with the fill that balances it.
-            let new = if rhs >= cc {
+            let root = if rhs >= cc {
                 (rhs - cc) / a
             } else {
                 (rhs / cc - 1.0) / KAPPA
             };
             let old = self.u[c];
+            // Over-relaxed, the cell keeps a residual.
+            let (new, r_new) = if old >= 0.0 && root >= 0.0 && omega != 1.0 {
+                // (It may overshoot into cavitation: held at the kink instead, 1674 against
+                // 1651 factorizations at 1° on 24 × 240.)
+                let new = old + omega * (root - old);
+                (new, a * pp(new) + cc * th(new) - rhs)
+            } else {
+                (root, 0.0)
+            };
             if (old >= 0.0) != (new >= 0.0) {
                 flips += 1;
             }
             self.u[c] = new;
-            known[c] = 0.0;
+            known[c] = r_new;
             stamp[c] = call;
             // What the neighbours' balances hold of u_c (see `local_balance`): the θ-face
             // terms downstream (t_th and a_th of c's own face) and upstream (the neighbour's
@@ -436,33 +463,37 @@ mod tests {
             let (mut film, c) = solved_film(mirror);
             let check = |film: &mut FilmSolver, what: &str| {
                 let solved = film.u.clone();
-                for (i, u) in film.u.iter_mut().enumerate() {
-                    *u += 0.3 * ((i as f64) * 0.37).sin() - 0.05;
-                }
-                film.impose_supply();
-                let n = film.u.len();
-                let flips = film.relax_fronts(1e-4, n);
-                assert!(flips > 0);
-                let (_, scale) = film.residual();
-                let storage = film
-                    .transient
-                    .as_ref()
-                    .map_or(0.0, |tr| film.storage_coefficient(tr.dt_s) * tr.a0());
-                let mut kept = 0;
-                for cell in 0..n {
-                    if film.relax_stamp[cell] != film.relax_calls {
-                        continue;
+                // Plain and over-relaxed (where a solved cell keeps a residual).
+                for omega in [1.0, PREDICTOR_OVER_RELAXATION] {
+                    film.u.copy_from_slice(&solved);
+                    for (i, u) in film.u.iter_mut().enumerate() {
+                        *u += 0.3 * ((i as f64) * 0.37).sin() - 0.05;
                     }
-                    kept += 1;
-                    let r = film.local_residual(cell, storage);
-                    // Sums of a few terms each updated a few times: round-off of the scale.
-                    assert!(
-                        (r - film.relax_known[cell]).abs() <= 1e-12 * scale,
-                        "mirror {mirror}, {what}, cell {cell}: {r} vs {}",
-                        film.relax_known[cell]
-                    );
+                    film.impose_supply();
+                    let n = film.u.len();
+                    let flips = film.relax_fronts(1e-4, omega, n);
+                    assert!(flips > 0);
+                    let (_, scale) = film.residual();
+                    let storage = film
+                        .transient
+                        .as_ref()
+                        .map_or(0.0, |tr| film.storage_coefficient(tr.dt_s) * tr.a0());
+                    let mut kept = 0;
+                    for cell in 0..n {
+                        if film.relax_stamp[cell] != film.relax_calls {
+                            continue;
+                        }
+                        kept += 1;
+                        let r = film.local_residual(cell, storage);
+                        // Sums of a few terms each updated a few times: round-off of the scale.
+                        assert!(
+                            (r - film.relax_known[cell]).abs() <= 1e-12 * scale,
+                            "mirror {mirror}, {what}, omega {omega}, cell {cell}: {r} vs {}",
+                            film.relax_known[cell]
+                        );
+                    }
+                    assert!(kept > 50, "{kept} residuals kept");
                 }
-                assert!(kept > 50, "{kept} residuals kept");
                 film.u = solved;
             };
             check_steady_and_steps(&mut film, c, &["backward Euler", "BDF2"], check);

@@ -117,7 +117,13 @@ impl FilmSolver {
             self.leave_mirror();
         }
         self.in_step = true;
-        let result = self.bordered_iterations(load_n, guess, inertia, force_scale, settings);
+        // The iteration's update buffer is kept between steps (a fresh zeroed one per step was
+        // 0.7 % of a cycle's instructions).
+        let mut du = std::mem::take(&mut self.step_update);
+        du.resize(self.rhs.len(), 0.0);
+        let result =
+            self.bordered_iterations(load_n, guess, inertia, force_scale, settings, &mut du);
+        self.step_update = du;
         self.in_step = false;
         if result.is_err() {
             self.drop_predictor_trial();
@@ -136,6 +142,7 @@ impl FilmSolver {
         inertia: Option<JournalInertia>,
         force_scale: f64,
         settings: StepSettings,
+        du: &mut Vec<f64>,
     ) -> Result<StepOutcome, FilmError> {
         let n = self.u.len();
         let c = self.problem.geometry.clearance_m;
@@ -156,9 +163,8 @@ impl FilmSolver {
         }
         self.start_iterate(&s)?;
         self.relax_after_predictor();
-        // [a, B] of the last iteration, as the right-hand sides' buffer it was solved in
-        // (swapped with it, not copied).
-        let mut du = vec![0.0; self.rhs.len()];
+        // `du`: [a, B] of the last iteration, as the right-hand sides' buffer it was solved in
+        // (swapped with it, not copied); written before it is read.
         let mut k_film = [[0.0; 2]; 2];
         let mut it = 0;
         // Merit max(film, force residual) of the last iterations, and the damping of the update.
@@ -230,7 +236,7 @@ impl FilmSolver {
                 // (The pressures of this iterate when the load above kept them.)
                 let pressures = std::mem::take(&mut self.pressures_last);
                 let kept = ahead.then_some(&pressures[..]);
-                let done = self.finish_step(s, it, [rel, gerr], k_film, &du, kept);
+                let done = self.finish_step(s, it, [rel, gerr], k_film, du, kept);
                 self.pressures_last = pressures;
                 return done;
             }
@@ -262,7 +268,7 @@ impl FilmSolver {
             }
             let lin_tol = (0.1 * settings.film_tolerance / rel.max(1e-300)).clamp(1e-10, 1e-2);
             if self.solve_with_derivatives_beside(2)? {
-                std::mem::swap(&mut du, &mut self.rhs);
+                std::mem::swap(du, &mut self.rhs);
             } else {
                 self.linear_solve(1, SolveAccuracy::Relative(lin_tol))?;
                 du[..n].copy_from_slice(&self.rhs[..n]);
@@ -275,8 +281,8 @@ impl FilmSolver {
             // The load change here, the stiffness on the other core.
             let this = &*self;
             let ((f_a, _), (_, k4)) = super::beside(
-                || this.load_linearization_parts::<0, 2, true>(&du),
-                || this.load_linearization_parts::<2, 2, false>(&du),
+                || this.load_linearization_parts::<0, 2, true>(du),
+                || this.load_linearization_parts::<2, 2, false>(du),
             );
             let k = [[k4[0][0], k4[0][1]], [k4[1][0], k4[1][1]]];
             k_film = k;
@@ -326,7 +332,7 @@ impl FilmSolver {
             // The film moves, and the gap with it, while the other core computes its own
             // copy of the gap's coefficients for the next Jacobian.
             let mut flips = 0;
-            let (flips_out, du) = (&mut flips, &du);
+            let (flips_out, du) = (&mut flips, &*du);
             self.update_geometry_beside(&s, move |u| {
                 for cell in 0..n {
                     let old = u[cell];
