@@ -25,28 +25,35 @@ use super::{FilmSolver, JM, JP, KAPPA, KM, KP, NONE};
 /// Cells relaxed after a Newton update: residual above this fraction of the residual scale.
 /// Tuned with [`AFTER_PREDICTOR`] on one bearing (24 × 240, synthetic diagram, 1° and 4°
 /// steps), the crank train (12 × 120, 4°) and a load rotating at half the journal speed
-/// (8 × 64, 8°; the film collapses into the asperities). 1e-4 took more iterations.
-const AFTER_UPDATE: f64 = 1e-5;
-/// The thresholds the relaxation after the step predictor (extrapolated film) chooses from,
-/// largest first ([`PredictorRelaxTuning`]). Which is best depends on the film and the step:
-/// cells left on the wrong branch by each, means over a cycle (session 33): 24 × 240 at 1°
-/// 19.4 / 13.7 / 11.0 (none: 16.8), at 4° 69.9 / 64.2 / 72.4, 12 × 120 at 4° 13.4 / 15.0 /
-/// 19.3, 6 × 60 at 1° 0.69 / 0.71 / 1.06; and the best of the three step by step is better
-/// than any one throughout (8.1, 47, 9.0 and 0.32). 1e-2 alone was the setting until then
-/// (BENCHMARKS.md session 19, when every cell with a large residual was relaxed).
-const AFTER_PREDICTOR: [f64; 3] = [1e-2, 1e-3, 1e-4];
-/// Over-relaxation factor of the relaxation after the step predictor: a pressurised cell
-/// that stays pressurised moves this multiple of the way to its local root (a cell that
-/// changes branch, or a cavitated one, goes to its root). The front cells' pressures are
-/// coupled along the front like an elliptic problem, which Gauss–Seidel smooths slowly; the
-/// factor carries them further per local solve. Factorizations per cycle (24 × 240 at 1° /
-/// 4°, 12 × 120 at 4°; the fine cycles of a run to periodicity) for 1.0 / 1.2 / 1.3 / 1.4 /
-/// 1.5: 1755 / 1698 / 1659 / 1647 / 1659, 757 / 705 / 655 / 647 / 638, 478 / 475 / 476 /
-/// 502 / 493, 1723 + 1051 / 1653 + 1031 / 1604 + 1040 / 1598 + 1035 / 1614 + 1037
-/// (BENCHMARKS.md session 34). Over-relaxing cavitated cells too was worse (1671, 687, 475).
-/// After a Newton update (threshold [`AFTER_UPDATE`]) 1.2 and 1.4 took more iterations
-/// (1992, 2086 against 1953 at 1° on 24 × 240), 0.8 no fewer: that relaxation stays plain.
-const PREDICTOR_OVER_RELAXATION: f64 = 1.3;
+/// (8 × 64, 8°; the film collapses into the asperities). 1e-4 took more iterations. 1e-5
+/// until the predictor's relaxation over-relaxed (session 34); with it, 1e-6 took fewer
+/// (factorizations per cycle, 24 × 240 at 1°: 1614 → 1591) and 1e-7 no fewer.
+const AFTER_UPDATE: f64 = 1e-6;
+/// The relaxations after the step predictor (extrapolated film) that
+/// [`PredictorRelaxTuning`] chooses from, as (threshold, over-relaxation factor), largest
+/// threshold first.
+///
+/// Thresholds: which is best depends on the film and the step: cells left on the wrong
+/// branch by each, means over a cycle (session 33, no over-relaxation): 24 × 240 at 1° 19.4
+/// / 13.7 / 11.0 (none: 16.8), at 4° 69.9 / 64.2 / 72.4, 12 × 120 at 4° 13.4 / 15.0 / 19.3,
+/// 6 × 60 at 1° 0.69 / 0.71 / 1.06; and the best of the three step by step is better than
+/// any one throughout (8.1, 47, 9.0 and 0.32). 1e-2 alone was the setting until then
+/// (BENCHMARKS.md session 19, when every cell with a large residual was relaxed). A fourth
+/// candidate at 1e-1 gained nothing.
+///
+/// Over-relaxation: a pressurised cell whose root is pressurised moves this multiple of the
+/// way to it (a cavitated one goes to its root). The front cells' pressures are coupled
+/// along the front like an elliptic problem, which Gauss–Seidel smooths slowly; the factor
+/// carries them further per local solve. Factorizations per cycle (24 × 240 at 1° / 4°,
+/// 12 × 120 at 4°; the fine cycles of a run to periodicity) for one factor on all three of
+/// 1.0 / 1.2 / 1.3 / 1.4 / 1.5: 1755 / 1679 / 1651 / 1629 / 1647, 757 / 698 / 652 / 645 /
+/// 635, 478 / 477 / 469 / 472 / 475, 1723 + 1051 / 1641 + 1030 / 1596 + 1032 / 1581 + 1039
+/// / 1609 + 1042; then 1.5 at 1e-3 alone: 1614, 636, 466, 1583 + 1030 (1.7: 1611, 624, 466,
+/// 1556 + 1028 but 6 × 60 worse; 1.5 at 1e-2 or 1e-4 no better). Over-relaxing cavitated
+/// cells too was worse (1671, 687, 475 at 1.3). After a Newton update over-relaxation took
+/// more iterations (1992 and 2086 at 1.2 and 1.4 against 1953, session 33's code): that
+/// relaxation stays plain. BENCHMARKS.md session 34.
+const AFTER_PREDICTOR: [(f64, f64); 3] = [(1e-2, 1.3), (1e-3, 1.5), (1e-4, 1.3)];
 /// Steps between two trials of every threshold of [`AFTER_PREDICTOR`].
 const TRIAL_EVERY: usize = 16;
 /// Weight of the latest trial in the thresholds' scores (a moving average over about four
@@ -104,19 +111,18 @@ impl FilmSolver {
         if tuning.countdown > 0 {
             tuning.countdown -= 1;
             tuning.trial = None;
-            self.relax_fronts(
-                AFTER_PREDICTOR[tuning.current],
-                PREDICTOR_OVER_RELAXATION,
-                n,
-            );
+            let (threshold, omega) = AFTER_PREDICTOR[tuning.current];
+            self.relax_fronts(threshold, omega, n);
         } else {
             tuning.countdown = TRIAL_EVERY - 1;
             let predicted = self.u.clone();
             let mut kept = Vec::new();
             let mut trial: [Vec<u64>; 3] = Default::default();
-            for (i, (&threshold, bits)) in AFTER_PREDICTOR.iter().zip(&mut trial).enumerate() {
+            for (i, (&(threshold, omega), bits)) in
+                AFTER_PREDICTOR.iter().zip(&mut trial).enumerate()
+            {
                 self.u.copy_from_slice(&predicted);
-                self.relax_fronts(threshold, PREDICTOR_OVER_RELAXATION, n);
+                self.relax_fronts(threshold, omega, n);
                 branch_bits(&self.u, bits);
                 if i == tuning.current {
                     kept = self.u.clone();
@@ -464,7 +470,7 @@ mod tests {
             let check = |film: &mut FilmSolver, what: &str| {
                 let solved = film.u.clone();
                 // Plain and over-relaxed (where a solved cell keeps a residual).
-                for omega in [1.0, PREDICTOR_OVER_RELAXATION] {
+                for omega in [1.0, AFTER_PREDICTOR[1].1] {
                     film.u.copy_from_slice(&solved);
                     for (i, u) in film.u.iter_mut().enumerate() {
                         *u += 0.3 * ((i as f64) * 0.37).sin() - 0.05;
