@@ -306,15 +306,20 @@ impl FilmSolver {
                         _ => flow.t_z[face + 1] * dp,
                     };
                 }
-                if queued[m] || !self.at_front(m) {
+                // Queued: a front cell whose residual exceeds the limit. A residual already
+                // known is tested first (cheaper than the front test); one not yet known is
+                // worked out for front cells only.
+                if queued[m] || (stamp[m] == call && known[m].abs() <= limit) {
+                    continue;
+                }
+                if !self.at_front(m) {
                     continue;
                 }
                 if stamp[m] != call {
                     known[m] = self.local_residual(m, storage);
                     stamp[m] = call;
                 }
-                let r = known[m];
-                if r.abs() > limit {
+                if known[m].abs() > limit {
                     queue.push_back(m);
                     queued[m] = true;
                 }
