@@ -13,8 +13,9 @@
 //! cells with a large residual this way, and then their neighbours whose residual the change
 //! made large (a worklist, nonlinear Gauss–Seidel), carries a front as far as the local
 //! balances want in one pass. The following Newton iteration then starts from a better
-//! cavitation set. It is applied after the step predictor, and after Newton updates that
-//! changed some cell's branch. It changes the path of the iteration, not the converged film.
+//! cavitation set. It is applied after the step predictor (over-relaxed, at a threshold
+//! chosen by trials: [`PredictorRelaxTuning`]), and after Newton updates that changed some
+//! cell's branch. It changes the path of the iteration, not the converged film.
 //! Only for rigid shells: with an elastic one a cell's gap depends on its own pressure.
 //!
 //! Why not everywhere: Gauss–Seidel is a poor solver of the smooth part of the error, and
@@ -183,8 +184,8 @@ impl FilmSolver {
     /// residual scale, and the front cells next to them that the change pushes beyond it, at
     /// most `budget` local solves; returns how many cells changed branch. A pressurised cell
     /// whose root is pressurised moves `omega` times the way to it (over-relaxation for
-    /// `omega` > 1; 1: to the root). Leaves `res` as it
-    /// was, stale once a cell has moved (the caller recomputes it).
+    /// `omega` > 1; 1: to the root). Leaves `res` as it was, stale once a cell has moved (the
+    /// caller recomputes it).
     pub(super) fn relax_fronts(&mut self, threshold: f64, omega: f64, budget: usize) -> usize {
         if self.compliance.is_some() || self.fe.is_some() {
             return 0;
