@@ -148,3 +148,74 @@ fn transient_step_conserves_mass() {
         s.accept_step();
     }
 }
+
+/// A bordered step whose forces balance well inside their tolerance finishes with updates of
+/// the film alone (`StepSettings::film_only_force`); the steps must end where the steps that
+/// move the journal in every update end, within what the two tolerances allow, and their
+/// films must still conserve mass. Eight 1° steps of the representative bearing (12 × 120)
+/// under a rotating 20 kN load.
+#[test]
+fn film_only_updates_end_the_steps_where_coupled_updates_do() {
+    let prob = FilmProblem::representative_main_bearing(Grid {
+        n_axial: 12,
+        n_circ: 120,
+    });
+    let c = prob.geometry.clearance_m;
+    let dt = 1f64.to_radians() / prob.speed_rad_s;
+    let start = JournalState::at(0.0, -0.6 * c);
+    let scale = 20e3;
+    let run = |film_only_force: f64| {
+        let mut s = FilmSolver::with_problem(prob.clone(), FilmSettings::default()).unwrap();
+        s.solve(&start).unwrap();
+        s.begin_transient(dt).unwrap();
+        let settings = StepSettings {
+            film_only_force,
+            ..StepSettings::default()
+        };
+        let mut guess = start;
+        let mut out = Vec::new();
+        for i in 0..8 {
+            let ang = -PI / 2.0 + 0.02 * i as f64;
+            let w = [scale * ang.cos(), scale * ang.sin()];
+            let o = s.solve_step(w, guess, None, scale, settings).unwrap();
+            s.accept_step();
+            guess = o.state;
+            out.push(o);
+        }
+        out
+    };
+    let (held, moved) = (run(StepSettings::default().film_only_force), run(0.0));
+    let film_only: usize = held.iter().map(|o| o.film_only_updates).sum();
+    assert!(film_only > 0, "no step finished with a film-only update");
+    assert_eq!(moved.iter().map(|o| o.film_only_updates).sum::<usize>(), 0);
+    let tol = StepSettings::default().force_tolerance;
+    for (i, (a, b)) in held.iter().zip(&moved).enumerate() {
+        // Both balance the load to the force tolerance (relative to `scale`), so the two
+        // positions may differ by the film's compliance times twice that force, and by the
+        // film tolerance's share (far smaller); a factor 4 covers the history both carry
+        // from their earlier steps.
+        assert!(a.residual <= tol && b.residual <= tol, "step {i}");
+        let k = a.solution.sensitivities.unwrap().jacobian;
+        let det = k[0][0] * k[1][1] - k[0][1] * k[1][0];
+        let compliance = (k[0][0].powi(2) + k[0][1].powi(2) + k[1][0].powi(2) + k[1][1].powi(2))
+            .sqrt()
+            / det.abs();
+        let de = (a.state.ex_m - b.state.ex_m).hypot(a.state.ey_m - b.state.ey_m);
+        assert!(
+            de <= 4.0 * 2.0 * tol * scale * compliance,
+            "step {i}: positions {de:e} m apart, allowed {:e}",
+            4.0 * 2.0 * tol * scale * compliance
+        );
+        let imbalance =
+            a.solution.supply_flow_m3_s - a.solution.edge_flow_m3_s - a.solution.storage_rate_m3_s;
+        let flow = a
+            .solution
+            .edge_flow_m3_s
+            .abs()
+            .max(a.solution.storage_rate_m3_s.abs());
+        assert!(
+            imbalance.abs() < 1e-6 * flow,
+            "step {i}: imbalance {imbalance:e} of {flow:e}"
+        );
+    }
+}

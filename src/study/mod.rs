@@ -406,9 +406,11 @@ pub fn default_optimization_study() -> String {
 /// answer within 1e-10 relative, round-off); 11: the front relaxation after the step
 /// predictor chooses its threshold by trials (session 33: converged answers within the step
 /// tolerances, reached in fewer iterations at fine grids and short steps); 12: that
-/// relaxation over-relaxes pressurised cells by 1.3 (session 34: converged answers within the
-/// step tolerances, reached in fewer iterations at fine grids).
-pub const MODEL_REVISION: u32 = 12;
+/// relaxation over-relaxes pressurised cells (session 34: converged answers within the step
+/// tolerances, reached in fewer iterations at fine grids); 13: a bordered step whose forces
+/// balance well inside their tolerance finishes with film-only updates (session 34: converged
+/// answers within the step tolerances, fewer instructions per iteration).
+pub const MODEL_REVISION: u32 = 13;
 
 /// What decides one evaluation besides the design and the grid and step: hashed by
 /// [`Study::model_key`].

@@ -28,7 +28,30 @@ pub struct StepSettings {
     pub film_tolerance: f64,
     /// Iteration limit; beyond it the step reports [`FilmError::NotConverged`].
     pub max_iterations: usize,
+    /// Force error, as a fraction of `force_tolerance`, within which a film-only update may
+    /// end a step: from a film residual of at most 1e-5, after the step's first update, on a
+    /// rigid shell, with the forces inside this bound, the next update moves the film alone
+    /// and holds the journal (no position derivatives, no new gap) when the load change that
+    /// film update brings (linearized) keeps the forces inside the bound; else the journal
+    /// moves as usual. The step still ends only when both tolerances hold. 0 turns it off.
+    /// Default 0.1: on 24 × 240 at 1° the same iterations and factorizations per cycle on
+    /// every grid measured, 2.8 % fewer instructions, and the accepted steps' force errors
+    /// at most 1e-7 of the scale (12 × 120 at 4°: median 1.1e-12, against 2.2e-13 without
+    /// film-only updates). Without the check of the load change the forces ended up to 7e-7
+    /// (the journal held while the film's correction moved the load), and relaxed and
+    /// unrelaxed cycles drifted apart by 1.4e-5 in p_max (tests/film_relax_fronts.rs)
+    /// (BENCHMARKS.md session 34).
+    pub film_only_force: f64,
 }
+
+/// Film residual (relative) at or below which a step's update may move the film alone
+/// ([`StepSettings::film_only_force`]): a final polish, which Newton's quadratic convergence
+/// takes far below the film tolerance. From larger residuals (a film in deep asperity
+/// contact, whose forces the asperities balance early) film-only updates ended steps just
+/// under the tolerance instead, and the cycle's mass-balance error of a load rotating at half
+/// the journal speed (8 × 64, 8°) rose from 1.5e-10 to 1.04e-8; with this bound it stays at
+/// 1.5e-10 (tests/film_band_lu.rs), and the 24 × 240 counts are unchanged.
+const FILM_ONLY_RESIDUAL: f64 = 1e-5;
 
 impl Default for StepSettings {
     fn default() -> Self {
@@ -41,6 +64,7 @@ impl Default for StepSettings {
             // of the 5 failing conditions of those two designs into converged ones; steps that
             // converge take the same path as before.
             max_iterations: 40,
+            film_only_force: 0.1,
         }
     }
 }
@@ -72,6 +96,9 @@ pub struct StepOutcome {
     pub iterations: usize,
     /// Numeric factorizations spent.
     pub factorizations: usize,
+    /// Of the iterations, updates that moved the film alone, the journal held
+    /// ([`StepSettings::film_only_force`]).
+    pub film_only_updates: usize,
     /// Force residual relative to the force scale.
     pub residual: f64,
 }
@@ -170,6 +197,7 @@ impl FilmSolver {
         // Merit max(film, force residual) of the last iterations, and the damping of the update.
         let mut merit: Vec<f64> = Vec::with_capacity(settings.max_iterations + 1);
         let mut damping = 1.0_f64;
+        let mut film_only_updates = 0;
         // On a rigid shell the residual, the load and the Jacobian only read the film: the
         // Jacobian is filled on the pool's second core beside the residual and the load (in a
         // spare buffer, used when the iteration goes on). That way round because the helper
@@ -238,7 +266,10 @@ impl FilmSolver {
                 let kept = ahead.then_some(&pressures[..]);
                 let done = self.finish_step(s, it, [rel, gerr], k_film, du, kept);
                 self.pressures_last = pressures;
-                return done;
+                return done.map(|o| StepOutcome {
+                    film_only_updates,
+                    ..o
+                });
             }
             if it >= settings.max_iterations || !rel.is_finite() || !gerr.is_finite() {
                 return Err(FilmError::NotConverged {
@@ -256,6 +287,14 @@ impl FilmSolver {
                 (2.0 * damping).min(1.0)
             };
             merit.push(m);
+            // Once an update has balanced the forces well inside their tolerance and only the
+            // film is short of its own, the journal may stay where it is: a film update alone
+            // (no position derivatives, no new gap) on a rigid shell, when the load change it
+            // brings keeps the forces inside that bound.
+            let film_only_candidate = ahead
+                && it > 0
+                && rel <= FILM_ONLY_RESIDUAL
+                && gerr <= settings.film_only_force * settings.force_tolerance;
             it += 1;
             if ahead {
                 std::mem::swap(&mut self.values, &mut self.values_ahead);
@@ -267,11 +306,34 @@ impl FilmSolver {
                 self.rhs[cell] = -self.res[cell];
             }
             let lin_tol = (0.1 * settings.film_tolerance / rel.max(1e-300)).clamp(1e-10, 1e-2);
-            if self.solve_with_derivatives_beside(2)? {
-                std::mem::swap(du, &mut self.rhs);
-            } else {
+            let held_bound = settings.film_only_force * settings.force_tolerance;
+            if film_only_candidate {
                 self.linear_solve(1, SolveAccuracy::Relative(lin_tol))?;
                 du[..n].copy_from_slice(&self.rhs[..n]);
+                let (f_a, _) = self.load_linearization_parts::<0, 2, true>(du);
+                let held = [g[0] + damping * f_a[0], g[1] + damping * f_a[1]];
+                if held[0].hypot(held[1]) / force_scale <= held_bound {
+                    // (`du`'s position columns and `k_film` stay the last coupled update's:
+                    // the next step's tangent and the step's stiffness.)
+                    let mut flips = 0;
+                    for (u, &d) in self.u.iter_mut().zip(&du[..n]) {
+                        let old = *u;
+                        *u += damping * d;
+                        flips += usize::from((old >= 0.0) != (*u >= 0.0));
+                    }
+                    self.relax_after_update(flips);
+                    film_only_updates += 1;
+                    continue;
+                }
+                // The film's correction would unbalance the forces: the journal moves too.
+            }
+            if !film_only_candidate && self.solve_with_derivatives_beside(2)? {
+                std::mem::swap(du, &mut self.rhs);
+            } else {
+                if !film_only_candidate {
+                    self.linear_solve(1, SolveAccuracy::Relative(lin_tol))?;
+                    du[..n].copy_from_slice(&self.rhs[..n]);
+                }
                 // B = −J⁻¹R_s from the current LU (exact if just factored, else a chord step).
                 self.state_derivative_rhs(0, 2);
                 self.linear_solve(2, SolveAccuracy::Stale)?;
@@ -514,6 +576,7 @@ impl FilmSolver {
             solution,
             iterations,
             factorizations: self.factorizations,
+            film_only_updates: 0,
             residual,
         })
     }
