@@ -103,6 +103,19 @@ pub struct StepOutcome {
     pub residual: f64,
 }
 
+/// Adds `delta(cell)` to every cell's u; returns how many cells changed branch (pressurised
+/// against cavitated), which decides whether the front relaxation follows.
+#[inline]
+fn add_counting_flips(u: &mut [f64], delta: impl Fn(usize) -> f64) -> usize {
+    let mut flips = 0;
+    for (cell, u) in u.iter_mut().enumerate() {
+        let old = *u;
+        *u += delta(cell);
+        flips += usize::from((old >= 0.0) != (*u >= 0.0));
+    }
+    flips
+}
+
 /// The share of the columns of cells (numerator, denominator) whose residual the calling
 /// core works out beside the Jacobian in a piezoviscous film; the helper does the rest after
 /// the Jacobian (see `bordered_iterations`).
@@ -291,10 +304,9 @@ impl FilmSolver {
             // film is short of its own, the journal may stay where it is: a film update alone
             // (no position derivatives, no new gap) on a rigid shell, when the load change it
             // brings keeps the forces inside that bound.
-            let film_only_candidate = ahead
-                && it > 0
-                && rel <= FILM_ONLY_RESIDUAL
-                && gerr <= settings.film_only_force * settings.force_tolerance;
+            let held_bound = settings.film_only_force * settings.force_tolerance;
+            let film_only_candidate =
+                ahead && it > 0 && rel <= FILM_ONLY_RESIDUAL && gerr <= held_bound;
             it += 1;
             if ahead {
                 std::mem::swap(&mut self.values, &mut self.values_ahead);
@@ -306,7 +318,6 @@ impl FilmSolver {
                 self.rhs[cell] = -self.res[cell];
             }
             let lin_tol = (0.1 * settings.film_tolerance / rel.max(1e-300)).clamp(1e-10, 1e-2);
-            let held_bound = settings.film_only_force * settings.force_tolerance;
             if film_only_candidate {
                 self.linear_solve(1, SolveAccuracy::Relative(lin_tol))?;
                 du[..n].copy_from_slice(&self.rhs[..n]);
@@ -315,12 +326,7 @@ impl FilmSolver {
                 if held[0].hypot(held[1]) / force_scale <= held_bound {
                     // (`du`'s position columns and `k_film` stay the last coupled update's:
                     // the next step's tangent and the step's stiffness.)
-                    let mut flips = 0;
-                    for (u, &d) in self.u.iter_mut().zip(&du[..n]) {
-                        let old = *u;
-                        *u += damping * d;
-                        flips += usize::from((old >= 0.0) != (*u >= 0.0));
-                    }
+                    let flips = add_counting_flips(&mut self.u, |cell| damping * du[cell]);
                     self.relax_after_update(flips);
                     film_only_updates += 1;
                     continue;
@@ -396,11 +402,9 @@ impl FilmSolver {
             let mut flips = 0;
             let (flips_out, du) = (&mut flips, &*du);
             self.update_geometry_beside(&s, move |u| {
-                for cell in 0..n {
-                    let old = u[cell];
-                    u[cell] += damping * du[cell] + du[n + cell] * dx + du[2 * n + cell] * dy;
-                    *flips_out += usize::from((old >= 0.0) != (u[cell] >= 0.0));
-                }
+                *flips_out = add_counting_flips(u, |cell| {
+                    damping * du[cell] + du[n + cell] * dx + du[2 * n + cell] * dy
+                });
             })?;
             self.relax_after_update(flips);
         }
@@ -760,10 +764,8 @@ impl FilmSolver {
         let n = self.u.len();
         self.coupled_evaluated = false;
         let du = &self.coupled_du;
-        let mut flips = 0;
-        for (cell, u) in self.u.iter_mut().enumerate() {
-            let old = *u;
-            *u += if ds == [0.0; 4] {
+        let flips = add_counting_flips(&mut self.u, |cell| {
+            if ds == [0.0; 4] {
                 lambda * du[cell]
             } else {
                 lambda * du[cell]
@@ -771,9 +773,8 @@ impl FilmSolver {
                     + du[2 * n + cell] * ds[1]
                     + du[3 * n + cell] * ds[2]
                     + du[4 * n + cell] * ds[3]
-            };
-            flips += usize::from((old >= 0.0) != (*u >= 0.0));
-        }
+            }
+        });
         if ds != [0.0; 4] || self.compliance.is_some() {
             self.update_geometry(state)?;
         }
