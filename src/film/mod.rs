@@ -111,6 +111,7 @@ mod krylov;
 mod pattern;
 mod solution;
 mod solver;
+mod wide;
 
 pub use band::{BandLu, BandRefusal};
 pub use chart::{chart_point, chart_problem, chart_quantities, ChartPoint};

@@ -1591,11 +1591,16 @@ impl FilmSolver {
         Ok(())
     }
 
-    /// The gap's coefficients at journal state `st` into `flow`, and with `cells` the film
-    /// thickness, the asperity loads and the mid-plane transmissibilities too; returns the
-    /// smallest gap (m) and whether no cell is near contact (true without `cells`). Reads the
-    /// problem, the grid's tables and the shell's deformation only.
-    fn gap_into(
+    crate::film::wide::avx2_method! {
+        /// The gap's coefficients at journal state `st` into `flow`, and with `cells` the film
+        /// thickness, the asperity loads and the mid-plane transmissibilities too; returns the
+        /// smallest gap (m) and whether no cell is near contact (true without `cells`). Reads the
+        /// problem, the grid's tables and the shell's deformation only.
+        fn gap_into / gap_into_avx2 => gap_into_body(&self, st: &JournalState, flow: &mut FlowCoefficients, cells: Option<&mut GapCells>, derivatives: bool,) -> (f64, bool)
+    }
+
+    #[inline(always)]
+    fn gap_into_body(
         &self,
         st: &JournalState,
         flow: &mut FlowCoefficients,
@@ -1794,16 +1799,21 @@ impl FilmSolver {
         (rmax.max(), scale.max().max(f64::MIN_POSITIVE))
     }
 
-    /// The entries of [`Self::residual_into`] of the cells of columns of cells `columns` into
-    /// `res` (those cells only, in order), from the flow coefficients `flow` (the current
-    /// gap's, either copy): every entry to the bit what the whole pass gives it, with the
-    /// same terms in the same order (a range not starting the ring first takes its first
-    /// column's upstream θ-face, as the whole pass does; column 0 takes the ring's last one
-    /// last). Returns the running maxima of the residual scale's terms and of the entries'
-    /// magnitudes (feed cells aside) over these cells: the whole pass's, combined over ranges
-    /// that cover the ring ([`MaxLanes::merge`]), since a largest element does not depend on
-    /// the grouping.
-    fn residual_columns_into(
+    crate::film::wide::avx2_method! {
+        /// The entries of [`Self::residual_into`] of the cells of columns of cells `columns` into
+        /// `res` (those cells only, in order), from the flow coefficients `flow` (the current
+        /// gap's, either copy): every entry to the bit what the whole pass gives it, with the
+        /// same terms in the same order (a range not starting the ring first takes its first
+        /// column's upstream θ-face, as the whole pass does; column 0 takes the ring's last one
+        /// last). Returns the running maxima of the residual scale's terms and of the entries'
+        /// magnitudes (feed cells aside) over these cells: the whole pass's, combined over ranges
+        /// that cover the ring ([`MaxLanes::merge`]), since a largest element does not depend on
+        /// the grouping.
+        fn residual_columns_into / residual_columns_into_avx2 => residual_columns_into_body(&self, flow: &FlowCoefficients, res: &mut [f64], columns: std::ops::Range<usize>,) -> (MaxLanes, MaxLanes)
+    }
+
+    #[inline(always)]
+    fn residual_columns_into_body(
         &self,
         flow: &FlowCoefficients,
         res: &mut [f64],
@@ -2027,9 +2037,14 @@ impl FilmSolver {
             .map_or(0.0, |tr| tr.a0() * self.storage_coefficient(tr.dt_s))
     }
 
-    /// The Jacobian of a rigid shell (all of it without a compliance: [`Self::fill_jacobian`]
-    /// adds the elastic part) written into `v` (the pattern's values), reading the film only.
-    pub(super) fn fill_rigid_jacobian_into(&self, v: &mut [f64]) {
+    crate::film::wide::avx2_method! {
+        /// The Jacobian of a rigid shell (all of it without a compliance: [`Self::fill_jacobian`]
+        /// adds the elastic part) written into `v` (the pattern's values), reading the film only.
+        pub(super) fn fill_rigid_jacobian_into / fill_rigid_jacobian_into_avx2 => fill_rigid_jacobian_into_body(&self, v: &mut [f64])
+    }
+
+    #[inline(always)]
+    fn fill_rigid_jacobian_into_body(&self, v: &mut [f64]) {
         let (nz, nc) = (self.nz, self.problem.grid.n_circ);
         let storage = self.jacobian_storage();
         let p = &self.pattern;
@@ -2835,9 +2850,14 @@ impl FilmSolver {
         (thinnest, contact_area, cav_cells, fill)
     }
 
-    /// The friction forces on the journal at pressures `p` (N): [in the film (the cavitated
-    /// cells' Couette shear by their fill), over the full film, of the asperities].
-    fn output_friction(&self, p: &[f64]) -> [f64; 3] {
+    crate::film::wide::avx2_method! {
+        /// The friction forces on the journal at pressures `p` (N): [in the film (the cavitated
+        /// cells' Couette shear by their fill), over the full film, of the asperities].
+        fn output_friction / output_friction_avx2 => output_friction_body(&self, p: &[f64]) -> [f64; 3]
+    }
+
+    #[inline(always)]
+    fn output_friction_body(&self, p: &[f64]) -> [f64; 3] {
         // (Beside the loads, on the pool's other core: its own copy.)
         let flow = self.helper_flow();
         let prob = &self.problem;
@@ -2883,9 +2903,14 @@ impl FilmSolver {
         [f_film, f_full, f_asp]
     }
 
-    /// The film's flows (dimensionless fluxes): [out at both edges, net out of the supply
-    /// cells, into the film from the supply].
-    fn output_flows(&self) -> [f64; 3] {
+    crate::film::wide::avx2_method! {
+        /// The film's flows (dimensionless fluxes): [out at both edges, net out of the supply
+        /// cells, into the film from the supply].
+        fn output_flows / output_flows_avx2 => output_flows_body(&self) -> [f64; 3]
+    }
+
+    #[inline(always)]
+    fn output_flows_body(&self) -> [f64; 3] {
         // (Beside the loads, on the pool's other core: its own copy.)
         let flow = self.helper_flow();
         let (nz, nc) = (self.nz, self.problem.grid.n_circ);
@@ -3117,9 +3142,14 @@ impl FilmSolver {
         self.rhs = rhs;
     }
 
-    /// [`Self::state_derivative_rhs`] into `rhs` (the workspace's layout), reading the film
-    /// only: it can run beside a factorization ([`Self::factorize_beside_derivatives`]).
-    fn state_derivative_into(&self, rhs: &mut [f64], first: usize, ncols: usize) {
+    crate::film::wide::avx2_method! {
+        /// [`Self::state_derivative_rhs`] into `rhs` (the workspace's layout), reading the film
+        /// only: it can run beside a factorization ([`Self::factorize_beside_derivatives`]).
+        fn state_derivative_into / state_derivative_into_avx2 => state_derivative_into_body(&self, rhs: &mut [f64], first: usize, ncols: usize)
+    }
+
+    #[inline(always)]
+    fn state_derivative_into_body(&self, rhs: &mut [f64], first: usize, ncols: usize) {
         // dh/ds at a point (cos, sin, z) for s = ex, ey, γx, γy.
         let dh = |cs: f64, sn: f64, z: f64, s: usize| [-cs, -sn, -z * cs, -z * sn][s];
         let dh_th = |j: usize, k: usize, s: usize| dh(self.cos_f[j], self.sin_f[j], self.z_c[k], s);
@@ -3141,6 +3171,7 @@ impl FilmSolver {
     /// last but for the storage term), a column of cells at a time: the general loop's index
     /// arithmetic and scattered stores took about as long as a factorization's elimination
     /// on the main job's small grids (perf, BENCHMARKS.md session 30).
+    #[inline(always)]
     fn state_derivative_columns<const NC: usize>(&self, rhs: &mut [f64], first: usize) {
         let (nz, nc) = (self.nz, self.problem.grid.n_circ);
         let n = nz * nc;
@@ -3515,6 +3546,89 @@ mod tests {
         let mut film = FilmSolver::with_problem(p, settings).unwrap();
         film.solve(&JournalState::at(0.3 * c, -0.6 * c)).unwrap();
         (film, c)
+    }
+
+    /// The passes compiled for AVX2 ([`super::super::wide`]) give their baseline bodies'
+    /// results to the bit: the gap's coefficients, the residual and its maxima, the Jacobian,
+    /// the position derivatives, the friction and the flows, on a rough piezoviscous film in
+    /// contact, aligned on the mirror half and tilted on the full grid (the gap's two paths).
+    /// On a CPU without AVX2 there is nothing to compare (the dispatch runs the bodies).
+    #[test]
+    fn the_avx2_passes_are_their_bodies_to_the_bit() {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            for (mirror, tilt) in [(true, 0.0), (false, 2e-4)] {
+                let mut p = FilmProblem::representative_main_bearing(Grid {
+                    n_axial: 8,
+                    n_circ: 64,
+                });
+                p.viscosity.alpha_per_pa = 1.2e-8;
+                let c = p.geometry.clearance_m;
+                let settings = FilmSettings {
+                    mirror_symmetry: mirror,
+                    ..FilmSettings::default()
+                };
+                let mut film = FilmSolver::with_problem(p, settings).unwrap();
+                let st = JournalState {
+                    tilt_x: tilt * c / film.problem.geometry.length_m,
+                    ..JournalState::at(0.5 * c, -0.8 * c)
+                };
+                film.solve(&st).unwrap();
+                assert!(!film.asperity_zero, "the film should be in contact");
+                let same = |a: &dyn std::fmt::Debug, b: &dyn std::fmt::Debug, what: &str| {
+                    // Debug prints every f64 to the shortest string that reads back to it.
+                    assert_eq!(
+                        format!("{a:?}"),
+                        format!("{b:?}"),
+                        "{what} (mirror {mirror})"
+                    );
+                };
+                for derivatives in [false, true] {
+                    let (mut fa, mut fb) = (film.flow.clone(), film.flow.clone());
+                    let (mut ca, mut cb) = (film.take_gap_cells(), film.take_gap_cells());
+                    cb.asperity.clone_from(&ca.asperity);
+                    cb.t_mid.clone_from(&ca.t_mid);
+                    let ra = film.gap_into_body(&st, &mut fa, Some(&mut ca), derivatives);
+                    // SAFETY: the CPU has AVX2 (checked above).
+                    let rb =
+                        unsafe { film.gap_into_avx2(&st, &mut fb, Some(&mut cb), derivatives) };
+                    same(
+                        &(ra, &fa, &ca.asperity, &ca.t_mid),
+                        &(rb, &fb, &cb.asperity, &cb.t_mid),
+                        "gap",
+                    );
+                    film.finish_geometry(ca, ra).unwrap();
+                }
+                let n = film.u.len();
+                let nc = film.problem.grid.n_circ;
+                let (mut ra, mut rb) = (vec![0.0; n], vec![0.0; n]);
+                let a = film.residual_columns_into_body(&film.flow, &mut ra, 0..nc);
+                // SAFETY: as above.
+                let b = unsafe { film.residual_columns_into_avx2(&film.flow, &mut rb, 0..nc) };
+                same(&(a.0 .0, a.1 .0, &ra), &(b.0 .0, b.1 .0, &rb), "residual");
+                let (mut va, mut vb) = (film.values.clone(), film.values.clone());
+                film.fill_rigid_jacobian_into_body(&mut va);
+                // SAFETY: as above.
+                unsafe { film.fill_rigid_jacobian_into_avx2(&mut vb) };
+                same(&va, &vb, "Jacobian");
+                let (mut da, mut db) = (vec![0.0; 4 * n], vec![0.0; 4 * n]);
+                film.state_derivative_into_body(&mut da, 0, 4);
+                // SAFETY: as above.
+                unsafe { film.state_derivative_into_avx2(&mut db, 0, 4) };
+                same(&da, &db, "position derivatives");
+                let pr: Vec<f64> = (0..n).map(|i| film.pressure_of(i)).collect();
+                // SAFETY: as above (both).
+                let (fa, fb) = (film.output_friction_body(&pr), unsafe {
+                    film.output_friction_avx2(&pr)
+                });
+                same(&fa, &fb, "friction");
+                // SAFETY: as above.
+                let (qa, qb) = (film.output_flows_body(), unsafe {
+                    film.output_flows_avx2()
+                });
+                same(&qa, &qb, "flows");
+            }
+        }
     }
 
     /// The position derivatives by columns of cells are the general loop's to the bit, for

@@ -475,10 +475,15 @@ impl FilmSolver {
         self.load_linearization_parts::<NC, NR, true>(du)
     }
 
-    /// [`Self::load_linearization`], the load change only when `FA` (else zeros): the two
-    /// parts are separate sums, each the same with the other or without it (the bordered
-    /// step forms them on the pool's two cores).
-    fn load_linearization_parts<const NC: usize, const NR: usize, const FA: bool>(
+    crate::film::wide::avx2_method! {
+        /// [`Self::load_linearization`], the load change only when `FA` (else zeros): the two
+        /// parts are separate sums, each the same with the other or without it (the bordered
+        /// step forms them on the pool's two cores).
+        fn load_linearization_parts<const NC: usize, const NR: usize, const FA: bool> / load_linearization_parts_avx2 => load_linearization_parts_body(&self, du: &[f64],) -> ([f64; 4], [[f64; 4]; 4])
+    }
+
+    #[inline(always)]
+    fn load_linearization_parts_body<const NC: usize, const NR: usize, const FA: bool>(
         &self,
         du: &[f64],
     ) -> ([f64; 4], [[f64; 4]; 4]) {
@@ -867,6 +872,23 @@ mod tests {
     use super::*;
     use crate::film::{FilmProblem, FilmSettings, Grid, SensitivityMode, Supply, SupplyFeature};
     use std::f64::consts::PI;
+
+    /// The load linearization compiled for AVX2 ([`crate::film::wide`]) is its body's to the
+    /// bit (the solver's other dispatched passes are checked in `solver::tests`).
+    #[test]
+    fn the_avx2_load_linearization_is_its_body_to_the_bit() {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            let (film, _) = super::super::tests::solved_film(false);
+            let n = film.u.len();
+            let du: Vec<f64> = (0..5 * n).map(|i| ((i * 37) % 101) as f64 - 50.0).collect();
+            let a = film.load_linearization_parts_body::<4, 4, true>(&du);
+            // SAFETY: the CPU has AVX2 (checked above).
+            let b = unsafe { film.load_linearization_parts_avx2::<4, 4, true>(&du) };
+            assert_eq!(format!("{a:?}"), format!("{b:?}"));
+            assert!(a.0.iter().any(|&x| x != 0.0), "a load change to compare");
+        }
+    }
 
     /// The coupled step's film, iterated at a fixed tilted journal state, is the transient
     /// solve's film there: the same force and moment, and its condensed stiffness (a separate
