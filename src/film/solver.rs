@@ -2933,22 +2933,27 @@ impl FilmSolver {
             if self.is_supply[c0 + nz - 1] {
                 supply_net += hi;
             }
+            // Only faces of a feed cell carry supply flow: the others' fluxes are not formed
+            // (they were 90 % of this pass; the sums are the same, term for term).
             for k in 0..nz {
                 let c = j * nz + k;
                 let d = jp * nz + k;
-                let flux = flow.t_th[c] * (pp(u[c]) - pp(u[d])) + flow.a_th[c] * th(u[c]);
-                if self.is_supply[c] {
-                    supply_net += flux;
-                    if !self.is_supply[d] {
-                        feed_in += flux;
+                let (sc, sd) = (self.is_supply[c], self.is_supply[d]);
+                if sc || sd {
+                    let flux = flow.t_th[c] * (pp(u[c]) - pp(u[d])) + flow.a_th[c] * th(u[c]);
+                    if sc {
+                        supply_net += flux;
+                        if !sd {
+                            feed_in += flux;
+                        }
+                    }
+                    if sd {
+                        supply_net -= flux;
                     }
                 }
-                if self.is_supply[d] {
-                    supply_net -= flux;
-                }
-                if k + 1 < nz {
+                if k + 1 < nz && (sc || self.is_supply[c + 1]) {
                     let fz = flow.t_z[base + k + 1] * (pp(u[c]) - pp(u[c + 1]));
-                    if self.is_supply[c] {
+                    if sc {
                         supply_net += fz;
                     }
                     if self.is_supply[c + 1] {
