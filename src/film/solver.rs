@@ -372,6 +372,9 @@ pub struct FilmSolver {
     /// Reduced dimensionless supply pressure per cell, `NaN` where the cell is not a feed.
     supply: Vec<f64>,
     is_supply: Vec<bool>,
+    /// Per column of cells j: whether a feed cell is in it or in column j + 1 (whether a face
+    /// of column j may carry supply flow, [`Self::output_flows`]).
+    supply_faces: Vec<bool>,
     // scales
     p_ref: f64,
     q_ref: f64,
@@ -819,7 +822,13 @@ impl FilmSolver {
                 None => f64::NAN,
             })
             .collect();
-        let is_supply = cells.iter().map(Option::is_some).collect();
+        let is_supply: Vec<bool> = cells.iter().map(Option::is_some).collect();
+        let supply_faces = (0..nc)
+            .map(|j| {
+                let column = |j: usize| is_supply[j * nz..(j + 1) * nz].iter().any(|&s| s);
+                column(j) || column((j + 1) % nc)
+            })
+            .collect();
         let cos_c = (0..nc).map(|j| (j as f64 * d_theta).cos()).collect();
         let sin_c = (0..nc).map(|j| (j as f64 * d_theta).sin()).collect();
         // θ-faces: film evaluated at the face centre, except next to a groove, where the
@@ -917,6 +926,7 @@ impl FilmSolver {
             coefficients,
             supply,
             is_supply,
+            supply_faces,
             p_ref,
             q_ref,
             omega_ref,
@@ -2934,7 +2944,10 @@ impl FilmSolver {
                 supply_net += hi;
             }
             // Only faces of a feed cell carry supply flow: the others' fluxes are not formed
-            // (they were 90 % of this pass; the sums are the same, term for term).
+            // (they were nearly all of this pass; the sums are the same, term for term).
+            if !self.supply_faces[j] {
+                continue;
+            }
             for k in 0..nz {
                 let c = j * nz + k;
                 let d = jp * nz + k;
