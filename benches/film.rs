@@ -23,8 +23,18 @@ fn film(c: &mut Criterion) {
     };
     let mut g = c.benchmark_group("film_24x240");
     g.sample_size(20);
+    // The pattern with faer's symbolic LU (which a workspace now analyses only when the band
+    // LU refuses a matrix), and a whole workspace's set-up on its own pattern (mirror half
+    // included), as a single-bearing transient run starts.
     g.bench_function("pattern_and_symbolic_lu", |b| {
-        b.iter(|| FilmPattern::new(black_box(grid)).unwrap())
+        b.iter(|| {
+            let p = FilmPattern::new(black_box(grid)).unwrap();
+            p.analyse_general_lu().unwrap();
+            p
+        })
+    });
+    g.bench_function("workspace_set_up", |b| {
+        b.iter(|| FilmSolver::with_problem(main_bearing(grid), FilmSettings::default()).unwrap())
     });
     let mut solver =
         FilmSolver::new(main_bearing(grid), pattern.clone(), FilmSettings::default()).unwrap();

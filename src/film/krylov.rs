@@ -60,22 +60,20 @@ impl Precond<f64> for LuPrecond<'_> {
     }
 }
 
-/// Workspace size for [`preconditioned_solve`] with up to `ncols` right-hand sides.
+/// Workspace size for [`preconditioned_solve`] with up to `ncols` right-hand sides, the
+/// general LU on `symbolic` as the preconditioner, or (`None`) one without a workspace of its
+/// own (the band LU's).
 pub(crate) fn scratch(
-    symbolic: &SymbolicLu<usize>,
+    symbolic: Option<&SymbolicLu<usize>>,
     a: SparseColMatRef<'_, usize, f64>,
     ncols: usize,
 ) -> StackReq {
+    let identity = IdentityPrecond { dim: a.nrows() };
     // The preconditioner's scratch does not depend on its numeric values.
-    StackReq::any_of(&[bicgstab_scratch(
-        IdentityPrecond {
-            dim: symbolic.nrows(),
-        },
-        ScratchOnly(symbolic),
-        a,
-        ncols,
-        Par::Seq,
-    )])
+    match symbolic {
+        Some(symbolic) => bicgstab_scratch(identity, ScratchOnly(symbolic), a, ncols, Par::Seq),
+        None => bicgstab_scratch(identity, identity, a, ncols, Par::Seq),
+    }
 }
 
 /// Stand-in with the preconditioner's workspace layout (for sizing only).

@@ -29,7 +29,10 @@ pub(crate) const NONE: usize = usize::MAX;
 pub struct FilmPattern {
     pub(crate) grid: Grid,
     pub(crate) symbolic: SymbolicSparseColMat<usize>,
-    pub(crate) lu_symbolic: SymbolicLu<usize>,
+    /// faer's symbolic LU of the pattern, built on the first general (non-band) factorization:
+    /// the band LU ([`super::band`]) serves every rigid film, and this analysis was half of a
+    /// workspace's set-up (6 of 11 ms on 24 × 240, BENCHMARKS.md session 35).
+    lu_symbolic: OnceLock<SymbolicLu<usize>>,
     /// For column c, the value index of (row = neighbour d of c, col = c), d in SELF..=KP.
     pub(crate) slots: Vec<[usize; 5]>,
     /// Neighbour cell indices [self, jm, jp, km, kp] (NONE at axial edges).
@@ -40,8 +43,7 @@ pub struct FilmPattern {
 }
 
 impl FilmPattern {
-    /// Builds the pattern and its symbolic factorization (forced supernodal: about 4× faster
-    /// numeric factorizations on this matrix than faer's automatic choice, rust-notes.md).
+    /// Builds the pattern (its symbolic LU waits for its first use, [`Self::lu_symbolic`]).
     pub fn new(grid: Grid) -> Result<Self, FilmError> {
         let (nz, nc) = (grid.n_axial, grid.n_circ);
         let n = nz * nc;
@@ -76,22 +78,48 @@ impl FilmPattern {
             col_ptr.push(row_idx.len());
         }
         let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
-        let lu_symbolic = factorize_symbolic_lu(
-            symbolic.as_ref(),
+        Ok(Self {
+            grid,
+            symbolic,
+            lu_symbolic: OnceLock::new(),
+            slots,
+            neighbours,
+            half: OnceLock::new(),
+        })
+    }
+
+    /// faer's symbolic LU of the pattern (forced supernodal: about 4× faster numeric
+    /// factorizations on this matrix than faer's automatic choice, rust-notes.md), analysed
+    /// on the first call and shared by every solver on this pattern.
+    pub(crate) fn lu_symbolic(&self) -> Result<&SymbolicLu<usize>, FilmError> {
+        if let Some(s) = self.lu_symbolic.get() {
+            return Ok(s);
+        }
+        let built = factorize_symbolic_lu(
+            self.symbolic.as_ref(),
             LuSymbolicParams {
                 supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
                 ..Default::default()
             },
         )
         .map_err(|e| FilmError::Factorization(format!("{e:?}")))?;
-        Ok(Self {
-            grid,
-            symbolic,
-            lu_symbolic,
-            slots,
-            neighbours,
-            half: OnceLock::new(),
-        })
+        // Another thread may have won the race: either analysis is the same.
+        let _ = self.lu_symbolic.set(built);
+        Ok(self.lu_symbolic.get().expect("set just above"))
+    }
+
+    /// Runs faer's symbolic LU analysis of the pattern now rather than on the first general
+    /// factorization (a solver that needs it pays it then; for benches and warm-up).
+    pub fn analyse_general_lu(&self) -> Result<(), FilmError> {
+        self.lu_symbolic().map(|_| ())
+    }
+
+    /// [`Self::lu_symbolic`] where a general factorization on this pattern has succeeded
+    /// (which analysed it): the solves with its factors.
+    pub(crate) fn lu_symbolic_analysed(&self) -> &SymbolicLu<usize> {
+        self.lu_symbolic
+            .get()
+            .expect("general LU factors exist only after the pattern's symbolic analysis")
     }
 
     /// The pattern of the mirror half grid (`n_axial/2` cells across, the same around): the

@@ -564,6 +564,18 @@ const RHS_COLS: usize = 5;
 /// Cells that may have changed branch since the LU was computed for it to be reused.
 const MAX_FLIPS_FOR_REUSE: usize = 24;
 
+/// The workspace of faer's general LU on `symbolic`: a numeric factorization, and solves of
+/// up to [`RHS_COLS`] right-hand sides.
+fn lu_scratch(symbolic: &faer::sparse::linalg::lu::SymbolicLu<usize>) -> StackReq {
+    StackReq::any_of(&[
+        symbolic.factorize_numeric_lu_scratch::<f64>(
+            Par::Seq,
+            Spec::<PartialPivLuParams, f64>::default(),
+        ),
+        symbolic.solve_in_place_scratch::<f64>(RHS_COLS, Par::Seq),
+    ])
+}
+
 /// Factors `values` (on `pattern`) into the band LU when `band_first` and it accepts them,
 /// else into faer's sparse LU; counts the factorization in `counts` ([band, sparse]) and
 /// says whether the band LU holds it.
@@ -578,9 +590,14 @@ fn factor(
     let is_band = band_first && band.factorize(pattern, values).is_ok();
     counts[usize::from(!is_band)] += 1;
     if !is_band {
+        let symbolic = pattern.lu_symbolic()?;
+        // The general LU's workspace, allocated on its first use (as the analysis).
+        let req = lu_scratch(symbolic);
+        if mem.len() < req.size_bytes() {
+            *mem = MemBuffer::new(req);
+        }
         let a = SparseColMatRef::new(pattern.symbolic.as_ref(), values);
-        pattern
-            .lu_symbolic
+        symbolic
             .factorize_numeric_lu(
                 sparse,
                 a,
@@ -867,21 +884,13 @@ impl FilmSolver {
         let z_face_factor = (0..=nz)
             .map(|k| edge_rows[k].map_or(1.0, |e| e.1))
             .collect();
-        let par = Par::Seq;
-        let req = StackReq::any_of(&[
-            pattern.lu_symbolic.factorize_numeric_lu_scratch::<f64>(
-                par,
-                Spec::<PartialPivLuParams, f64>::default(),
-            ),
-            pattern
-                .lu_symbolic
-                .solve_in_place_scratch::<f64>(RHS_COLS, par),
-        ]);
         let nnz = pattern.nnz();
+        // Krylov's workspace with the band preconditioner (the general LU's, and its use as a
+        // preconditioner, size theirs on first use).
         let kreq = {
             let zeros = vec![0.0; nnz];
             let a = SparseColMatRef::new(pattern.symbolic.as_ref(), &zeros);
-            krylov::scratch(&pattern.lu_symbolic, a, RHS_COLS)
+            krylov::scratch(None, a, RHS_COLS)
         };
         // FE compliance: the cells as patches (the workspace is never mirrored then).
         let fe = problem.fe_compliance.as_ref().map(|fe| {
@@ -986,7 +995,7 @@ impl FilmSolver {
             lu_odd_is_band: false,
             lu_counts: [0, 0],
             values_odd: Vec::new(),
-            mem: MemBuffer::new(req),
+            mem: MemBuffer::new(StackReq::EMPTY),
             kmem: MemBuffer::new(kreq),
             lu_ready: false,
             lu_branch: vec![true; n],
@@ -2332,17 +2341,21 @@ impl FilmSolver {
             };
             let max_its =
                 ((refactor_cost / (2.0 * ncols as f64)).ceil() as usize).clamp(1, krylov_max);
-            let stack = MemStack::new(&mut self.kmem);
             let its = if self.lu_is_band {
+                let stack = MemStack::new(&mut self.kmem);
                 let precond = BandPrecond(&self.band);
                 krylov::preconditioned_solve(a, precond, b, x, rel_tolerance, max_its, stack)
             } else {
+                let symbolic = self.pattern.lu_symbolic()?;
+                // The general LU as preconditioner: its solves' workspace on first use.
+                let req = krylov::scratch(Some(symbolic), a, RHS_COLS);
+                if self.kmem.len() < req.size_bytes() {
+                    self.kmem = MemBuffer::new(req);
+                }
+                let stack = MemStack::new(&mut self.kmem);
                 let precond = LuPrecond {
-                    lu: faer::sparse::linalg::lu::LuRef::new_unchecked(
-                        &self.pattern.lu_symbolic,
-                        &self.lu,
-                    ),
-                    symbolic: &self.pattern.lu_symbolic,
+                    lu: faer::sparse::linalg::lu::LuRef::new_unchecked(symbolic, &self.lu),
+                    symbolic,
                 };
                 krylov::preconditioned_solve(a, precond, b, x, rel_tolerance, max_its, stack)
             };
@@ -2419,8 +2432,10 @@ impl FilmSolver {
             return;
         }
         let rhs = MatMut::from_column_major_slice_mut(&mut self.rhs[..n * ncols], n, ncols);
-        let lu =
-            faer::sparse::linalg::lu::LuRef::new_unchecked(&self.pattern.lu_symbolic, &self.lu);
+        let lu = faer::sparse::linalg::lu::LuRef::new_unchecked(
+            self.pattern.lu_symbolic_analysed(),
+            &self.lu,
+        );
         lu.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut self.mem));
     }
 
@@ -3146,8 +3161,10 @@ impl FilmSolver {
             n,
             ncols,
         );
-        let lu =
-            faer::sparse::linalg::lu::LuRef::new_unchecked(&self.pattern.lu_symbolic, &self.lu_odd);
+        let lu = faer::sparse::linalg::lu::LuRef::new_unchecked(
+            self.pattern.lu_symbolic_analysed(),
+            &self.lu_odd,
+        );
         lu.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut self.mem));
         Ok(())
     }
