@@ -2928,14 +2928,9 @@ impl FilmSolver {
         [f_film, f_full, f_asp]
     }
 
-    crate::film::wide::avx2_method! {
-        /// The film's flows (dimensionless fluxes): [out at both edges, net out of the supply
-        /// cells, into the film from the supply].
-        fn output_flows / output_flows_avx2 => output_flows_body(&self) -> [f64; 3]
-    }
-
-    #[inline(always)]
-    fn output_flows_body(&self) -> [f64; 3] {
+    /// The film's flows (dimensionless fluxes): [out at both edges, net out of the supply
+    /// cells, into the film from the supply].
+    fn output_flows(&self) -> [f64; 3] {
         // (Beside the loads, on the pool's other core: its own copy.)
         let flow = self.helper_flow();
         let (nz, nc) = (self.nz, self.problem.grid.n_circ);
@@ -3585,7 +3580,7 @@ mod tests {
 
     /// The passes compiled for AVX2 ([`super::super::wide`]) give their baseline bodies'
     /// results to the bit: the gap's coefficients, the residual and its maxima, the Jacobian,
-    /// the position derivatives, the friction and the flows, on a rough piezoviscous film in
+    /// the position derivatives and the friction, on a rough piezoviscous film in
     /// contact, aligned on the mirror half and tilted on the full grid (the gap's two paths).
     /// On a CPU without AVX2 there is nothing to compare (the dispatch runs the bodies).
     #[test]
@@ -3657,11 +3652,6 @@ mod tests {
                     film.output_friction_avx2(&pr)
                 });
                 same(&fa, &fb, "friction");
-                // SAFETY: as above.
-                let (qa, qb) = (film.output_flows_body(), unsafe {
-                    film.output_flows_avx2()
-                });
-                same(&qa, &qb, "flows");
             }
         }
     }

@@ -3,12 +3,14 @@
 //! The crate is built for the baseline x86-64 (SSE2), so that the binary runs on any x86-64
 //! machine; the band LU's kernels are compiled for AVX2 and chosen at run time
 //! ([`super::band`]). The film's other heavy per-cell passes (residual, Jacobian, gap, state
-//! derivatives, load linearization, friction and flows) are defined through [`avx2_method`]:
+//! derivatives, load linearization, friction) are defined through [`avx2_method`]:
 //! the same code with wider vectors and the same results to the bit (Rust never fuses a
 //! multiply and an add on its own, and the loops keep their order of summation). Over issue
 //! 3's cycle 8.45e9 → 8.03e9 instructions (−5 %, cachegrind, BENCHMARKS.md session 35). The
 //! load, the outputs' loads, the relaxation and the residual scale stay as they are: compiled
-//! for AVX2 they took more instructions (a callee no longer inlined, wider loop set-up).
+//! for AVX2 they took more instructions (a callee no longer inlined, wider loop set-up). The
+//! flows were dispatched too until they came to skip every face away from the feed (session
+//! 35), which left nothing worth widening.
 //! This module knows nothing of films.
 
 /// Defines method `$name` that runs `$body` (an `#[inline(always)]` method of the same
